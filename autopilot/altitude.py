@@ -1,0 +1,57 @@
+"""Altitude and vertical-speed hold: the collective thrust for ALTCTL, takeoff, land and the flip's recovery.
+
+Cascaded like PX4's MPC: altitude error -> vertical speed setpoint (P,
+bounded), vertical speed error -> vertical acceleration (PI) -> collective
+thrust along body -z, divided by the tilt cosine so a tilted vehicle still
+holds height. NED throughout: z and vz are positive down.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class AltitudeGains:
+    pos_p_1_s: float = 1.5  # MPC_Z_P
+    vel_p_1_s: float = 6.0  # MPC_Z_VEL_P_ACC (m/s^2 per m/s)
+    vel_i_1_s2: float = 2.0  # MPC_Z_VEL_I_ACC
+    vel_max_up_m_s: float = 3.0  # MPC_Z_VEL_MAX_UP
+    vel_max_down_m_s: float = 1.5  # MPC_Z_VEL_MAX_DN
+    accel_max_m_s2: float = 10.0
+    thrust_min_mg: float = 0.1
+    thrust_max_mg: float = 2.5
+
+
+class AltitudeController:
+    __slots__ = ("gains", "mass_kg", "gravity_m_s2", "_integral")
+
+    def __init__(self, gains: AltitudeGains, mass_kg: float, gravity_m_s2: float) -> None:
+        self.gains = gains
+        self.mass_kg = mass_kg
+        self.gravity_m_s2 = gravity_m_s2
+        self._integral = 0.0
+
+    def reset(self) -> None:
+        self._integral = 0.0
+
+    def thrust_for_velocity(self, vz_sp_m_s: float, vz_m_s: float, tilt_cos: float, dt_s: float) -> float:
+        """Collective (N) that tracks a vertical speed setpoint (NED, + down)."""
+        g = self.gains
+        vz_sp = max(-g.vel_max_up_m_s, min(g.vel_max_down_m_s, vz_sp_m_s))
+        err = vz_sp - vz_m_s
+        self._integral = max(-g.accel_max_m_s2, min(g.accel_max_m_s2, self._integral + g.vel_i_1_s2 * err * dt_s))
+        az = max(-g.accel_max_m_s2, min(g.accel_max_m_s2, g.vel_p_1_s * err + self._integral))
+        # Body -z thrust: m (g - az) / cos(tilt); near or past 90 deg tilt, fall back to the minimum.
+        weight = self.mass_kg * self.gravity_m_s2
+        if tilt_cos < 0.3:
+            return g.thrust_min_mg * weight
+        thrust = self.mass_kg * (self.gravity_m_s2 - az) / tilt_cos
+        return max(g.thrust_min_mg * weight, min(g.thrust_max_mg * weight, thrust))
+
+    def thrust_for_altitude(self, z_sp_m: float, z_m: float, vz_m_s: float, tilt_cos: float, dt_s: float) -> float:
+        if not math.isfinite(z_sp_m):
+            z_sp_m = z_m
+        vz_sp = self.gains.pos_p_1_s * (z_sp_m - z_m)
+        return self.thrust_for_velocity(vz_sp, vz_m_s, tilt_cos, dt_s)

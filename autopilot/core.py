@@ -1,0 +1,141 @@
+"""The flight core: one control step from an IMU sample and a setpoint to motor commands.
+
+estimator -> reference (q_d from w_d, eq 7) -> rate controller (ADRC: ESO
+eq 8 + law eqs 9-11, or the PID baseline) -> allocator -> delivered torque
+back to the controller. Pure: no I/O, no clocks; dt comes from the caller
+(the daemon measures it from HIL_SENSOR.time_usec, the offline loop from
+simulated time), so the same object flies offline and over MAVLink.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+from autopilot.allocator import Allocation, Allocator
+from autopilot.altitude import AltitudeController
+from autopilot.estimator import Estimate, Estimator
+from autopilot.motor_model import MotorModel, MotorModelConfig
+from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, ZERO3, is_finite3
+from autopilot.rate_control import RateController, RateInput
+from autopilot.reference import ReferenceGenerator
+from autopilot.vehicle import Vehicle
+
+
+class RefKind(enum.IntEnum):
+    RATE = 0  # w_d given (sticks, offboard rates, flip); q_d integrated from it
+    ATTITUDE = 1  # target attitude; q_d steered to it with bounded w_d
+
+
+class ThrustKind(enum.IntEnum):
+    DIRECT = 0  # collective thrust_n given
+    ALTITUDE = 1  # hold z_sp_m
+    VELOCITY = 2  # hold vz_sp_m_s
+
+
+@dataclass(slots=True)
+class Setpoint:
+    ref: RefKind = RefKind.ATTITUDE
+    rate_rad_s: Vec3 = ZERO3
+    rate_dot_rad_s2: Vec3 | None = None  # None: differenced from w_d
+    q_target: Quat = QUAT_IDENTITY
+    thrust: ThrustKind = ThrustKind.DIRECT
+    thrust_n: float = 0.0
+    z_sp_m: float = 0.0
+    vz_sp_m_s: float = 0.0
+    motors_on: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class ImuInput:
+    gyro_rad_s: Vec3
+    accel_m_s2: Vec3
+    baro_alt_m: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class AttitudeLoopGains:
+    gain_1_s: Vec3 = (6.5, 6.5, 2.8)  # MC_ROLL_P, MC_PITCH_P, MC_YAW_P
+    rate_max_rad_s: Vec3 = (3.5, 3.5, 2.0)
+
+
+@dataclass(frozen=True, slots=True)
+class CoreOutput:
+    motor_cmd: tuple[float, float, float, float]
+    torque_cmd_nm: Vec3
+    allocation: Allocation
+    estimate: Estimate
+    q_d: Quat
+    rate_d_rad_s: Vec3
+    zeta_hat_nm: Vec3
+    valid: bool  # False: input was rejected and motors were held/stopped
+
+
+MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass
+class FlightCore:
+    vehicle: Vehicle  # the controller's model of the vehicle
+    controller: RateController
+    altitude: AltitudeController
+    estimator: Estimator = field(default_factory=Estimator)
+    attitude_gains: AttitudeLoopGains = field(default_factory=AttitudeLoopGains)
+    reference: ReferenceGenerator = field(default_factory=ReferenceGenerator)
+    motor_config: MotorModelConfig = field(default_factory=MotorModelConfig)
+
+    def __post_init__(self) -> None:
+        self.allocator = Allocator(self.vehicle)
+        self._yaw_nm = 0.0
+        self.motors = MotorModel(self.motor_config, self.vehicle.rotor_thrust_max_n, self.vehicle.rotor_yaw_signs())
+
+    def reset_motors(self, speed_frac: tuple[float, float, float, float]) -> None:
+        """Tell the motor model where the rotors are (stopped on the ground, spinning in the air)."""
+        self.motors.reset(speed_frac)
+
+    def reanchor(self) -> None:
+        """q_d to the estimated attitude; observer and integrators restarted (mode entry, arming)."""
+        self.reference.anchor(self.estimator.q)
+        self.controller.reset(self.estimator._prev_gyro or ZERO3)
+        self.altitude.reset()
+
+    def step(self, imu: ImuInput, sp: Setpoint, dt_s: float) -> CoreOutput:
+        if not (dt_s > 0.0 and math.isfinite(dt_s)) or not (is_finite3(imu.gyro_rad_s) and is_finite3(imu.accel_m_s2)):
+            # A bad sample never reaches the estimator or the motors.
+            est = Estimate(self.estimator.q, ZERO3, self.estimator.z_m, self.estimator.vz_m_s, False)
+            return CoreOutput(MOTORS_OFF, ZERO3, Allocation(MOTORS_OFF, 0.0, ZERO3, True), est,
+                              self.reference.q_d, self.reference.rate_d_rad_s, self.controller.zeta_hat_nm, False)
+        est = self.estimator.update(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, dt_s)
+        ref = self.reference
+        if sp.ref == RefKind.RATE:
+            ref.rate_step(sp.rate_rad_s, sp.rate_dot_rad_s2, dt_s)
+        else:
+            ag = self.attitude_gains
+            ref.attitude_step(sp.q_target, ag.gain_1_s, ag.rate_max_rad_s, dt_s)
+        torque = self.controller.update(
+            RateInput(est.q, est.rate_rad_s, ref.q_d, ref.rate_d_rad_s, ref.rate_d_dot_rad_s2), dt_s)
+        q = est.q
+        tilt_cos = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
+        if sp.thrust == ThrustKind.ALTITUDE:
+            thrust = self.altitude.thrust_for_altitude(sp.z_sp_m, est.z_m, est.vz_m_s, tilt_cos, dt_s)
+        elif sp.thrust == ThrustKind.VELOCITY:
+            thrust = self.altitude.thrust_for_velocity(sp.vz_sp_m_s, est.vz_m_s, tilt_cos, dt_s)
+        else:
+            thrust = sp.thrust_n if math.isfinite(sp.thrust_n) else 0.0
+        if sp.motors_on:
+            # Yaw is not led: a rotor's spin-up reaction torque (J_r dOmega/dt) is
+            # tens of times its drag torque, so a one-step lead on the yaw split
+            # turns the yaw loop into a two-sample limit cycle. The yaw share
+            # goes through the motor lag, as it would without lead.
+            a = self.motors.lag_alpha(dt_s)
+            self._yaw_nm += a * (torque[2] - self._yaw_nm)
+            alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm),
+                                            self.motors.reachable_thrust_n(dt_s))
+        else:
+            alloc = Allocation(MOTORS_OFF, 0.0, ZERO3, False)
+        cmd, thrusts, yaw_react_nm = self.motors.command(alloc.motor_cmd, dt_s)
+        acting = self.allocator.torque_of(thrusts)
+        self.controller.push_delivered(alloc.torque_nm, (acting[0], acting[1], acting[2] + yaw_react_nm))
+        return CoreOutput(cmd, torque, alloc, est, ref.q_d, ref.rate_d_rad_s,
+                          self.controller.zeta_hat_nm, True)

@@ -1,0 +1,117 @@
+"""State estimation from the IMU and barometer: attitude and vertical channel.
+
+Attitude: gyro integration with the exact exponential map (trapezoidal rate
+over the sample interval, so a flip's ramps do not bias the integral) plus a
+small accelerometer tilt correction, Mahony-style. The correction assumes the
+specific force points along -gravity, which is false in a flip (thrust cut
+to 0.2 g and rotating) or in a hard manoeuvre, so it is gated off when |a|
+is far from g or the body rate is high, and faded in again after.
+
+Vertical: z (NED, m, positive down) and vz from the accelerometer rotated to
+NED, corrected by barometric altitude with a second-order complementary
+filter; used for altitude hold and the flip's recovery.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, cross, norm, q_integrate, q_rotate, q_rotate_inv
+
+
+@dataclass(frozen=True, slots=True)
+class EstimatorGains:
+    accel_gain_1_s: float = 0.2  # tilt correction bandwidth when trusted (PX4 ATT_W_ACC)
+    accel_fade_in_s: float = 1.0  # correction ramps up over this long once trusted again
+    accel_trust_band_g: float = 0.1  # | |a|/g - 1 | below this: accel trusted
+    rate_gate_rad_s: float = 1.0  # above this |w|: accel ignored
+    baro_pos_gain_1_s: float = 4.0  # complementary filter: position
+    baro_vel_gain_1_s2: float = 4.0  # complementary filter: velocity
+    gravity_m_s2: float = 9.81
+
+
+@dataclass(frozen=True, slots=True)
+class Estimate:
+    q: Quat
+    rate_rad_s: Vec3
+    z_m: float  # NED down, m
+    vz_m_s: float  # NED down, m/s
+    accel_trusted: bool
+
+
+class Estimator:
+    __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
+                 "_trusted_s")
+
+    def __init__(self, gains: EstimatorGains = EstimatorGains()) -> None:
+        self.gains = gains
+        self.q: Quat = QUAT_IDENTITY
+        self._prev_gyro: Vec3 | None = None
+        self.z_m = 0.0
+        self.vz_m_s = 0.0
+        self._initialised = False
+        self._z_initialised = False
+        self.accel_trusted = False
+        self._trusted_s = 0.0
+
+    def reset_attitude(self, q: Quat) -> None:
+        self.q = q
+        self._initialised = True
+
+    def reset_vertical(self, z_m: float, vz_m_s: float = 0.0) -> None:
+        self.z_m = z_m
+        self.vz_m_s = vz_m_s
+        self._z_initialised = True
+
+    def _tilt_from_accel(self, accel: Vec3) -> Quat:
+        # Level attitude whose body z matches -accel (yaw left at 0).
+        ax, ay, az = accel
+        roll = math.atan2(-ay, -az)
+        pitch = math.atan2(ax, math.sqrt(ay * ay + az * az))
+        cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+        cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+        return (cr * cp, sr * cp, cr * sp, -sr * sp)
+
+    def update(self, gyro_rad_s: Vec3, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float) -> Estimate:
+        g = self.gains
+        if not self._initialised:
+            # First sample: tilt from gravity, so a vehicle started tilted knows it.
+            if norm(accel_m_s2) > 0.5 * g.gravity_m_s2:
+                self.q = self._tilt_from_accel(accel_m_s2)
+            self._initialised = True
+        prev = self._prev_gyro if self._prev_gyro is not None else gyro_rad_s
+        self._prev_gyro = gyro_rad_s
+        w = (0.5 * (prev[0] + gyro_rad_s[0]), 0.5 * (prev[1] + gyro_rad_s[1]), 0.5 * (prev[2] + gyro_rad_s[2]))
+        a_norm = norm(accel_m_s2)
+        trusted = (abs(a_norm / g.gravity_m_s2 - 1.0) < g.accel_trust_band_g
+                   and norm(gyro_rad_s) < g.rate_gate_rad_s)
+        self.accel_trusted = trusted
+        # A thrust-only accelerometer cannot tell tilt from horizontal
+        # acceleration; after a maneuver, the fade-in keeps the correction from
+        # dragging a still-tilted estimate to level before the vehicle is.
+        self._trusted_s = self._trusted_s + dt_s if trusted else 0.0
+        if trusted and a_norm > 0.0:
+            # Measured "up" (-a) vs the up the current estimate predicts, both in body.
+            up_meas = (-accel_m_s2[0] / a_norm, -accel_m_s2[1] / a_norm, -accel_m_s2[2] / a_norm)
+            up_pred = q_rotate_inv(self.q, (0.0, 0.0, -1.0))
+            c = cross(up_meas, up_pred)
+            k = g.accel_gain_1_s * min(1.0, self._trusted_s / g.accel_fade_in_s) if g.accel_fade_in_s > 0 \
+                else g.accel_gain_1_s
+            w = (w[0] + k * c[0], w[1] + k * c[1], w[2] + k * c[2])
+        self.q = q_integrate(self.q, w, dt_s)
+        self._update_vertical(accel_m_s2, baro_alt_m, dt_s)
+        return Estimate(self.q, gyro_rad_s, self.z_m, self.vz_m_s, trusted)
+
+    def _update_vertical(self, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float) -> None:
+        g = self.gains
+        if baro_alt_m is not None and math.isfinite(baro_alt_m) and not self._z_initialised:
+            self.reset_vertical(-baro_alt_m)
+        az_ned = q_rotate(self.q, accel_m_s2)[2] + g.gravity_m_s2
+        self.z_m += self.vz_m_s * dt_s + 0.5 * az_ned * dt_s * dt_s
+        self.vz_m_s += az_ned * dt_s
+        if baro_alt_m is not None and math.isfinite(baro_alt_m):
+            err = -baro_alt_m - self.z_m
+            self.z_m += g.baro_pos_gain_1_s * err * dt_s
+            self.vz_m_s += g.baro_vel_gain_1_s2 * err * dt_s
+

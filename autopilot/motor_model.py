@@ -1,0 +1,134 @@
+"""The controller's model of the rotors: first-order speed lag, command delay, optional lag compensation.
+
+Two jobs, one model (paper-notes "ESO": feed the observer the torque the
+rotors really produce, or the lag is read as disturbance):
+1. Predict the torque the rotors deliver over each coming control interval,
+   from the commanded speeds through a first-order lag (time constant tau_m,
+   the exact discrete step alpha = 1 - exp(-dt/tau_m)) and a pure delay of
+   whole samples, and hand that to the ESO.
+2. Optionally lead the command so the modelled rotors reach the allocator's
+   target with a faster effective time constant ``lead_tau_s`` (0 = in one
+   step, >= tau_m = no lead): u = m + (alpha_e / alpha) (target - m),
+   clipped to [0, 1]. This is not in the paper; without it a 25 ms lag costs
+   ~w_d_dot * tau_m = 3 rad/s of rate error at every corner of a flip's ramps.
+
+Speeds are fractions of the rotor's maximum (the allocator's and the wire's
+unit); thrust is T_max m^2. The model state advances with the clipped
+command, so saturation is modelled too.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from autopilot.frames import Vec3
+
+Quad = tuple[float, float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class MotorModelConfig:
+    tau_s: float = 0.0  # modelled rotor time constant; 0 = instant
+    delay_steps: int = 0  # command reaches the rotors this many samples late
+    lead_tau_s: float | None = None  # effective time constant after compensation; None = no lead
+    rotor_inertia_kg_m2: float = 0.0  # J_r: accelerating a rotor yaws the body (reaction torque)
+    rotor_speed_max_rad_s: float = 1000.0
+
+
+class MotorModel:
+    __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n", "_yaw_signs")
+
+    def __init__(self, cfg: MotorModelConfig, thrust_max_n: float, yaw_signs: Quad = (1.0, 1.0, -1.0, -1.0)) -> None:
+        self.cfg = cfg
+        self._yaw_signs = yaw_signs
+        self._thrust_max_n = thrust_max_n
+        self._speed: Quad = (0.0, 0.0, 0.0, 0.0)
+        self._queue: deque[tuple[Quad, float]] = deque()
+        self._dt_s = -1.0
+        self._alpha = 1.0
+        self._lead_gain = 1.0
+        self.reset((0.0, 0.0, 0.0, 0.0))
+
+    def reset(self, speed_frac: Quad) -> None:
+        """Start from rotors at ``speed_frac`` (e.g. hover when armed in the air)."""
+        self._speed = speed_frac
+        thrusts = self._thrusts(speed_frac, speed_frac)
+        self._queue = deque([(thrusts, 0.0)] * self.cfg.delay_steps)
+
+    def _retune(self, dt_s: float) -> None:
+        tau = self.cfg.tau_s
+        self._alpha = 1.0 if tau <= 0.0 else 1.0 - math.exp(-dt_s / tau)
+        lead = self.cfg.lead_tau_s
+        if lead is None or tau <= 0.0 or lead >= tau:
+            self._lead_gain = 1.0
+        else:
+            alpha_e = 1.0 if lead <= 0.0 else 1.0 - math.exp(-dt_s / lead)
+            self._lead_gain = alpha_e / self._alpha
+        self._dt_s = dt_s
+
+    def _thrusts(self, start: Quad, end: Quad) -> Quad:
+        # Mean of T_max m^2 over the interval, m moving linearly from start to end.
+        t = self._thrust_max_n
+        return tuple(t * (a * a + a * b + b * b) / 3.0 for a, b in zip(start, end))  # type: ignore[return-value]
+
+    def lag_alpha(self, dt_s: float) -> float:
+        """Per-step factor of the modelled lag when a lead is active (1 otherwise)."""
+        if dt_s != self._dt_s:
+            self._retune(dt_s)
+        return self._alpha if self._lead_gain != 1.0 else 1.0
+
+    def reachable_thrust_n(self, dt_s: float) -> tuple[Quad, Quad]:
+        """Per-rotor thrust range the rotors can reach by the end of the next interval.
+
+        With lead compensation the allocator plans within it, so torque is
+        prioritised over collective against the lag too, not only the limits.
+        """
+        if dt_s != self._dt_s:
+            self._retune(dt_s)
+        t = self._thrust_max_n
+        # Only a one-step (deadbeat) lead lands exactly where the allocator plans;
+        # a partial lead or none gets the static limits.
+        if self._lead_gain == 1.0 or self.cfg.lead_tau_s != 0.0:
+            return (0.0, 0.0, 0.0, 0.0), (t, t, t, t)
+        a = self._alpha
+        lo = tuple(t * (m * (1.0 - a)) ** 2 for m in self._speed)
+        hi = tuple(t * (m + a * (1.0 - m)) ** 2 for m in self._speed)
+        return lo, hi  # type: ignore[return-value]
+
+    def command(self, target_frac: Quad, dt_s: float) -> tuple[Quad, Quad, float]:
+        """Motor command to send, and over the interval the rotors act next: their mean
+        thrusts (N) and the yaw reaction torque of their acceleration (N m, body z)."""
+        if dt_s != self._dt_s:
+            self._retune(dt_s)
+        m = self._speed
+        g = self._lead_gain
+        if g != 1.0:
+            cmd = tuple(min(1.0, max(0.0, mi + g * (ti - mi))) for mi, ti in zip(m, target_frac))
+        else:
+            cmd = target_frac
+        a = self._alpha
+        new = tuple(mi + a * (ci - mi) for mi, ci in zip(m, cmd))
+        self._speed = new  # type: ignore[assignment]
+        thrusts = self._thrusts(m, new)  # type: ignore[arg-type]
+        # The motor torque that spins a rotor up reacts on the body, along its
+        # drag torque's sign: J_r dOmega/dt, the plant's largest yaw transient.
+        # Instant rotors (tau = 0) are an idealisation without it, as in the plant.
+        k = self.cfg.rotor_inertia_kg_m2 * self.cfg.rotor_speed_max_rad_s / dt_s if self.cfg.tau_s > 0 else 0.0
+        react = k * sum(s * (b - a) for s, a, b in zip(self._yaw_signs, m, new))
+        if self._queue:
+            self._queue.append((thrusts, react))  # type: ignore[arg-type]
+            thrusts, react = self._queue.popleft()
+        return cmd, thrusts, react  # type: ignore[return-value]
+
+
+def torque_from_thrusts(thrusts: Quad, positions: tuple[Vec3, Vec3, Vec3, Vec3], yaw_signs: Quad,
+                        torque_coef_m: float) -> Vec3:
+    """Body torque of four rotor thrusts: r_i x (-T_i e3) and the drag torques."""
+    tx = ty = tz = 0.0
+    for p, s, t in zip(positions, yaw_signs, thrusts):
+        tx -= p[1] * t
+        ty += p[0] * t
+        tz += s * torque_coef_m * t
+    return (tx, ty, tz)

@@ -1,0 +1,1 @@
+"""SITL: the simulated quadrotor (pure plant, sensors, disturbances) and its MAVLink bridge."""

@@ -1,0 +1,123 @@
+"""Command-line entry points of the SITL package: argument parsing and printing only."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from pathlib import Path
+
+from autopilot.config_schema import ConfigError
+
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_SCENARIO = REPO / "config" / "scenarios" / "paper_double_flip.yaml"
+
+METRIC_ROWS = (
+    ("rotation_deg", "rotation achieved", "deg"),
+    ("peak_rate_error_rad_s", "peak rate error", "rad/s"),
+    ("rms_rate_error_rad_s", "RMS rate error", "rad/s"),
+    ("attitude_error_deg_end", "attitude error vs q_d at T4", "deg"),
+    ("attitude_error_deg_settled", "attitude error vs q_d, settled", "deg"),
+    ("altitude_lost_m", "altitude lost", "m"),
+    ("max_torque_nm", "max torque commanded", "N m"),
+    ("torque_bound_nm", "torque bound", "N m"),
+    ("saturation_time_s", "time at torque bound", "s"),
+    ("ise", "ISE (eq 13)", ""),
+    ("zeta_rms_error_ratio", "RMS zeta error / RMS zeta", ""),
+)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (v > 0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"must be positive and finite: {text!r}")
+    return v
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if not 0 <= v < 2**31:
+        raise argparse.ArgumentTypeError(f"seed must be in [0, 2^31): {text!r}")
+    return v
+
+
+def format_table(title: str, metrics: dict[str, float | str]) -> str:
+    lines = [title, "-" * len(title)]
+    for key, label, unit in METRIC_ROWS:
+        if key in metrics:
+            value = metrics[key]
+            unit_s = metrics.get("ise_units", "") if key == "ise" else unit
+            text = f"{value:.4g}" if isinstance(value, float) else str(value)
+            lines.append(f"{label:<34} {text:>12} {unit_s}")
+    return "\n".join(lines)
+
+
+def cmd_offline(args: argparse.Namespace) -> int:
+    from sitl.offline import run_offline
+    from sitl.record import write_record
+    from sitl.scenario import load_scenario
+
+    scn = load_scenario(args.scenario)
+    result = run_offline(scn, args.controller, args.rate, args.seed)
+    metrics = result.metrics.as_dict()
+    if args.record:
+        write_record(args.record, result.record)
+    if args.json:
+        out = {"scenario": result.scenario, "controller": result.controller, "rate_hz": result.rate_hz, **metrics}
+        print(json.dumps(out))
+    else:
+        print(format_table(f"{result.scenario} / {result.controller} @ {result.rate_hz:g} Hz", metrics))
+        if args.record:
+            print(f"flight record: {args.record}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m sitl", description=__doc__)
+    parser.add_argument("-v", "--verbose", action="store_true")
+    sub = parser.add_subparsers(dest="command", required=True)
+    off = sub.add_parser("offline", help="plant + flight core in one process")
+    off.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
+    off.add_argument("--controller", choices=("adrc", "pid"), default="adrc")
+    off.add_argument("--rate", type=_positive_float, default=None, help="control rate, Hz")
+    off.add_argument("--seed", type=_seed, default=None)
+    off.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    off.add_argument("--record", type=Path, default=None, help="flight record (.csv or .npz)")
+    off.set_defaults(func=cmd_offline)
+    demo = sub.add_parser("demo", help="fly the paper's double flip and print the result table")
+    demo.add_argument("--out", type=Path, default=REPO / "out" / "demo")
+    demo.set_defaults(func=cmd_demo)
+    return parser
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from sitl.offline import run_offline
+    from sitl.record import write_record
+    from sitl.scenario import load_scenario
+
+    scn = load_scenario(DEFAULT_SCENARIO)
+    result = run_offline(scn, "adrc")
+    rec = write_record(args.out / "flight_record.csv", result.record)
+    print(format_table(f"{result.scenario} / adrc, in-process", result.metrics.as_dict()))
+    print(f"flight record: {rec}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2

@@ -1,0 +1,128 @@
+"""In-process closed loop: plant + sensors + flight core at the control rate, no networking.
+
+Zero-order hold of the motor command over each control period, optional
+whole-sample command delay, physics sub-steps inside the plant. The loop
+reproduces the paper's experiments (sec 4.1 disturbance, sec 4.2 flips)
+and is what the over-UDP SITL does minus the sockets, so its numbers are the
+floor the daemon is measured against.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from autopilot.controller_config import build_core
+from autopilot.core import FlightCore, ImuInput, RefKind, Setpoint, ThrustKind
+from autopilot.flip import FlipPhase
+from autopilot.frames import q_from_euler, q_to_euler
+from autopilot.maneuver import FlipRunner
+from sitl import plant
+from sitl.disturbance import torque_nm as disturbance_torque_nm
+from sitl.metrics import Metrics, compute_metrics
+from sitl.record import COLUMNS
+from sitl.scenario import AXES, Scenario
+from sitl.sensors import SensorModel
+
+
+@dataclass(frozen=True)
+class OfflineResult:
+    scenario: str
+    controller: str
+    rate_hz: float
+    metrics: Metrics
+    record: np.ndarray  # rows of sitl.record.COLUMNS
+
+
+def make_core(scn: Scenario, controller: str) -> FlightCore:
+    sf = scn.spec
+    adrc = scn.controller.adrc
+    lag = scn.model.motor_time_constant_s if (sf.motor_lag and sf.eso_motor_model) else 0.0
+    cfg = dataclasses.replace(scn.controller, adrc=dataclasses.replace(
+        adrc, motor_tau_s=lag, motor_delay_steps=sf.delay_steps if sf.eso_motor_model else 0))
+    return build_core(controller, scn.model, cfg)
+
+
+def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None = None,
+                seed: int | None = None) -> OfflineResult:
+    sf = scn.spec
+    rate = rate_hz or scn.rate_hz
+    dt = 1.0 / rate
+    n_steps = int(round(sf.duration_s * rate))
+    vehicle = scn.vehicle
+    core = make_core(scn, controller)
+    sensors = SensorModel(vehicle.noise, sf.seed if seed is None else seed)
+    q0 = sf.start.q()
+    if sf.start.airborne:
+        state = plant.hover_state(vehicle, sf.start.altitude_m, q0)
+    else:
+        state = plant.ground_state(vehicle)
+    weight = scn.model.mass_kg * scn.model.gravity_m_s2
+    yaw0 = q_to_euler(q0)[2]
+    level = q_from_euler(0.0, 0.0, yaw0)
+    z_hold = state.pos_ned_m[2]
+    sp = Setpoint(ref=RefKind.ATTITUDE, q_target=level, thrust=ThrustKind.ALTITUDE, z_sp_m=z_hold)
+    man = sf.maneuver
+    runner: FlipRunner | None = None
+    flip_spec = man.flip_spec() if man.kind == "flip" else None
+    pending: deque[tuple[float, float, float, float]] = deque()
+    hover_u = plant.hover_command(vehicle) if sf.start.airborne else 0.0
+    applied = (hover_u, hover_u, hover_u, hover_u)
+    for _ in range(sf.delay_steps):
+        pending.append(applied)
+    core.reset_motors(applied)
+    rows = np.empty((n_steps, len(COLUMNS)))
+    dist = sf.disturbance
+    inertia = vehicle.inertia_kg_m2
+    first = True
+    for k in range(n_steps):
+        t = k * dt
+        imu = sensors.sample(vehicle, state, dt)
+        if first:
+            core.estimator.update(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, dt)
+            core.reanchor()
+            first = False
+        if flip_spec is not None and runner is None and t >= man.start_s - 1e-9:
+            runner = FlipRunner(flip_spec, core.estimator.z_m, core.estimator.q, weight)
+        phase = runner.setpoint(sp) if runner is not None else -1
+        out = core.step(ImuInput(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m), sp, dt)
+        if runner is not None:
+            runner.advance(dt)
+        if sf.delay_steps:
+            pending.append(out.motor_cmd)
+            applied = pending.popleft()
+        else:
+            applied = out.motor_cmd
+        ext = disturbance_torque_nm(dist, inertia, t)
+        zeta = plant.total_disturbance_nm(vehicle, state, ext)
+        est = out.estimate
+        ctrl = core.controller
+        w_hat = getattr(getattr(ctrl, "eso", None), "rate_hat", est.rate_rad_s)
+        rows[k] = (t, *state.rate_rad_s, *out.rate_d_rad_s, *state.q, *out.q_d, *est.q,
+                   *zeta, *out.zeta_hat_nm, *w_hat, *out.torque_cmd_nm, *out.allocation.torque_nm,
+                   *out.motor_cmd, *state.pos_ned_m, *state.vel_ned_m_s, est.z_m, est.vz_m_s,
+                   out.allocation.thrust_n, float(phase))
+        state = plant.step(vehicle, state, applied, ext, dt, sf.physics_substeps)
+    axis = AXES[man.axis] if man.kind == "flip" else AXES.get(dist.axis, 1)
+    if flip_spec is not None:
+        times = flip_spec.times_s()
+        t0 = man.start_s
+        window = (t0 + times[1], t0 + times[4])
+        t_end = t0 + times[4]
+        t_start = t0
+    else:
+        window = (0.0, sf.duration_s)
+        t_end = sf.duration_s
+        t_start = 0.0
+    metrics = compute_metrics(rows, window_s=window, t_end_s=t_end, settle_s=man.settle_s, t_start_s=t_start,
+                              axis=axis, inertia_axis_kg_m2=inertia[axis], units=dist.units,
+                              torque_bound_nm=scn.model.torque_bounds_nm(), dt_s=dt)
+    return OfflineResult(sf.name, controller, rate, metrics, rows)
+
+
+def phase_name(value: float) -> str:
+    return "-" if value < 0 or not math.isfinite(value) else FlipPhase(int(value)).name

@@ -1,0 +1,104 @@
+"""Behaviour of the simulated IMU, magnetometer and barometer (sitl/sensors.py)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import statistics
+
+import pytest
+
+from autopilot.frames import q_from_euler
+from autopilot.vehicle import SensorNoise, Vehicle
+from sitl import plant
+from sitl.sensors import EARTH_FIELD_NED_GAUSS, ImuSample, SensorModel, isa_altitude_m, isa_pressure_hpa
+
+DT_S = 0.002
+QUIET = Vehicle()
+NOISY = Vehicle(noise=SensorNoise(gyro_noise_rad_s=0.003, gyro_bias_walk_rad_s2=0.0005, accel_noise_m_s2=0.05,
+                                  accel_bias_walk_m_s3=0.002, baro_noise_m=0.05))
+WHITE_ONLY = Vehicle(noise=SensorNoise(gyro_noise_rad_s=0.003, accel_noise_m_s2=0.05, baro_noise_m=0.05))
+
+
+def spinning_hover() -> plant.PlantState:
+    return dataclasses.replace(plant.hover_state(QUIET, 12.0, q_from_euler(0.2, -0.1, 0.7)),
+                               rate_rad_s=(0.3, -1.2, 2.5))
+
+
+def samples(vehicle: Vehicle, seed: int, n: int, state=None) -> list[ImuSample]:
+    model = SensorModel(vehicle.noise, seed)
+    state = state or spinning_hover()
+    return [model.sample(vehicle, state, DT_S) for _ in range(n)]
+
+
+def test_same_seed_gives_identical_samples():
+    assert samples(NOISY, 42, 200) == samples(NOISY, 42, 200)
+
+
+def test_different_seeds_give_different_samples():
+    assert samples(NOISY, 1, 5) != samples(NOISY, 2, 5)
+
+
+def test_zero_noise_returns_the_truth_exactly():
+    state = spinning_hover()
+    (s,) = samples(QUIET, 3, 1, state)
+    assert s.gyro_rad_s == state.rate_rad_s
+    assert s.accel_m_s2 == plant.specific_force_body_m_s2(QUIET, state)
+    assert s.baro_alt_m == 12.0
+    assert s.pressure_hpa == isa_pressure_hpa(12.0)
+
+
+def test_accelerometer_reads_minus_g_level_on_the_ground():
+    (s,) = samples(QUIET, 0, 1, plant.ground_state(QUIET))
+    assert s.accel_m_s2 == pytest.approx((0.0, 0.0, -QUIET.gravity_m_s2))
+    assert s.baro_alt_m == 0.0
+    assert s.pressure_hpa == pytest.approx(1013.25)
+    assert s.temperature_c == pytest.approx(15.0)
+
+
+def test_magnetometer_reads_the_earth_field_in_the_body_frame():
+    level = plant.hover_state(QUIET, 5.0)
+    facing_east = plant.hover_state(QUIET, 5.0, q_from_euler(0.0, 0.0, math.pi / 2))
+    (s_level,) = samples(QUIET, 0, 1, level)
+    (s_east,) = samples(QUIET, 0, 1, facing_east)
+    assert s_level.mag_gauss == pytest.approx(EARTH_FIELD_NED_GAUSS)
+    north, _, down = EARTH_FIELD_NED_GAUSS
+    assert s_east.mag_gauss == pytest.approx((0.0, -north, down), abs=1e-12)  # north is on the left
+
+
+def test_white_noise_std_roughly_matches_the_vehicle_noise():
+    state = spinning_hover()
+    truth_accel = plant.specific_force_body_m_s2(QUIET, state)
+    out = samples(WHITE_ONLY, 5, 20000, state)
+    n = WHITE_ONLY.noise
+    for axis in range(3):
+        gyro_err = [s.gyro_rad_s[axis] - state.rate_rad_s[axis] for s in out]
+        accel_err = [s.accel_m_s2[axis] - truth_accel[axis] for s in out]
+        assert statistics.pstdev(gyro_err) == pytest.approx(n.gyro_noise_rad_s, rel=0.05)
+        assert statistics.pstdev(accel_err) == pytest.approx(n.accel_noise_m_s2, rel=0.05)
+        assert abs(statistics.fmean(gyro_err)) < 5 * n.gyro_noise_rad_s / math.sqrt(len(out))
+    assert statistics.pstdev([s.baro_alt_m - 12.0 for s in out]) == pytest.approx(n.baro_noise_m, rel=0.05)
+
+
+def test_bias_random_walk_grows_with_sqrt_of_time():
+    steps, runs = 100, 400
+    finals = []
+    for seed in range(runs):
+        model = SensorModel(NOISY.noise, seed)
+        for _ in range(steps):
+            model.sample(NOISY, plant.ground_state(NOISY), DT_S)
+        finals.append(model.gyro_bias_rad_s[0])
+    expected = NOISY.noise.gyro_bias_walk_rad_s2 * math.sqrt(steps * DT_S)
+    assert statistics.pstdev(finals) == pytest.approx(expected, rel=0.15)
+
+
+def test_pressure_and_baro_altitude_agree_through_isa():
+    for s in samples(NOISY, 9, 50):
+        assert isa_altitude_m(s.pressure_hpa) == pytest.approx(s.baro_alt_m, abs=1e-6)
+
+
+def test_negative_or_non_finite_dt_is_rejected():
+    model = SensorModel(NOISY.noise, 0)
+    for dt in (-0.001, math.nan, math.inf):
+        with pytest.raises(ValueError):
+            model.sample(NOISY, plant.ground_state(NOISY), dt)
