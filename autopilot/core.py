@@ -90,15 +90,22 @@ class FlightCore:
         self._yaw_nm = 0.0
         self.motors = MotorModel(self.motor_config, self.vehicle.rotor_thrust_max_n, self.vehicle.rotor_yaw_signs())
 
+    def set_motor_config(self, cfg: MotorModelConfig) -> None:
+        """New motor model parameters, keeping the modelled rotor speeds."""
+        self.motor_config = cfg
+        self.motors.set_config(cfg)
+
     def reset_motors(self, speed_frac: tuple[float, float, float, float]) -> None:
         """Tell the motor model where the rotors are (stopped on the ground, spinning in the air)."""
         self.motors.reset(speed_frac)
 
-    def reanchor(self) -> None:
-        """q_d to the estimated attitude; observer and integrators restarted (mode entry, arming)."""
+    def reanchor(self, reset_controller: bool = False) -> None:
+        """q_d to the estimated attitude (mode entry, arming, failsafe); on arming also
+        restart the observer and integrators, which mid-air would throw away zeta^."""
         self.reference.anchor(self.estimator.q)
-        self.controller.reset(self.estimator._prev_gyro or ZERO3)
-        self.altitude.reset()
+        if reset_controller:
+            self.controller.reset(self.estimator.last_gyro_rad_s)
+            self.altitude.reset()
 
     def step(self, imu: ImuInput, sp: Setpoint, dt_s: float) -> CoreOutput:
         if not (dt_s > 0.0 and math.isfinite(dt_s)) or not (is_finite3(imu.gyro_rad_s) and is_finite3(imu.accel_m_s2)):

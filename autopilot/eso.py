@@ -115,6 +115,15 @@ class Eso:
         z, zd = self._zs, self._zds
         return ((z[0] + h * zd[0]) * j[0], (z[1] + h * zd[1]) * j[1], (z[2] + h * zd[2]) * j[2])
 
+    def set_gains(self, gains: EsoGains) -> None:
+        """New bandwidth or order, keeping the estimates (applied at a step boundary)."""
+        if gains.order not in (2, 3):
+            raise ValueError(f"ESO order must be 2 or 3, got {gains.order}")
+        if gains.order == 2:
+            self._zds = [0.0, 0.0, 0.0]
+        self._gains = gains
+        self._dt_s = -1.0
+
     def reset(self, rate_rad_s: Vec3, zeta_nm: Vec3 = ZERO3) -> None:
         self.rate_hat = rate_rad_s
         self._zs = [zeta_nm[i] * self._inv_j[i] for i in range(3)]
@@ -133,7 +142,7 @@ class Eso:
         Uses the torque recorded by ``push_delivered`` at the previous step as
         the input that acted over the interval just ended.
         """
-        if dt_s != self._dt_s:
+        if abs(dt_s - self._dt_s) > 1e-12:  # jitter-free dt: gains cached
             self._retune(dt_s)
         tau = self._tau_input
         inv_j = self._inv_j

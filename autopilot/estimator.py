@@ -55,6 +55,10 @@ class Estimator:
         self.accel_trusted = False
         self._trusted_s = 0.0
 
+    @property
+    def last_gyro_rad_s(self) -> Vec3:
+        return self._prev_gyro if self._prev_gyro is not None else (0.0, 0.0, 0.0)
+
     def reset_attitude(self, q: Quat) -> None:
         self.q = q
         self._initialised = True

@@ -51,6 +51,13 @@ class MotorModel:
         self._lead_gain = 1.0
         self.reset((0.0, 0.0, 0.0, 0.0))
 
+    def set_config(self, cfg: MotorModelConfig) -> None:
+        if cfg.delay_steps != self.cfg.delay_steps:
+            self.cfg = cfg
+            self.reset(self._speed)
+        self.cfg = cfg
+        self._dt_s = -1.0
+
     def reset(self, speed_frac: Quad) -> None:
         """Start from rotors at ``speed_frac`` (e.g. hover when armed in the air)."""
         self._speed = speed_frac
@@ -75,7 +82,7 @@ class MotorModel:
 
     def lag_alpha(self, dt_s: float) -> float:
         """Per-step factor of the modelled lag when a lead is active (1 otherwise)."""
-        if dt_s != self._dt_s:
+        if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
         return self._alpha if self._lead_gain != 1.0 else 1.0
 
@@ -85,7 +92,7 @@ class MotorModel:
         With lead compensation the allocator plans within it, so torque is
         prioritised over collective against the lag too, not only the limits.
         """
-        if dt_s != self._dt_s:
+        if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
         t = self._thrust_max_n
         # Only a one-step (deadbeat) lead lands exactly where the allocator plans;
@@ -100,7 +107,7 @@ class MotorModel:
     def command(self, target_frac: Quad, dt_s: float) -> tuple[Quad, Quad, float]:
         """Motor command to send, and over the interval the rotors act next: their mean
         thrusts (N) and the yaw reaction torque of their acceleration (N m, body z)."""
-        if dt_s != self._dt_s:
+        if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
         m = self._speed
         g = self._lead_gain

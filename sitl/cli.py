@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from autopilot.config_schema import ConfigError
+from sitl import serve_config
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = REPO / "config" / "scenarios" / "paper_double_flip.yaml"
@@ -95,7 +96,16 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="fly the paper's double flip and print the result table")
     demo.add_argument("--out", type=Path, default=REPO / "out" / "demo")
     demo.set_defaults(func=cmd_demo)
+    srv = sub.add_parser("serve", help="the plant as a MAVLink peer over UDP (PX4 simulator API)")
+    serve_config.add_arguments(srv)
+    srv.set_defaults(func=cmd_serve)
     return parser
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from sitl.serve import run
+
+    return run(serve_config.from_args(args))
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

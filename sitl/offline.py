@@ -60,7 +60,7 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
     if sf.start.airborne:
         state = plant.hover_state(vehicle, sf.start.altitude_m, q0)
     else:
-        state = plant.ground_state(vehicle)
+        state = plant.ground_state(vehicle, q=q0)
     weight = scn.model.mass_kg * scn.model.gravity_m_s2
     yaw0 = q_to_euler(q0)[2]
     level = q_from_euler(0.0, 0.0, yaw0)
@@ -84,7 +84,7 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
         imu = sensors.sample(vehicle, state, dt)
         if first:
             core.estimator.update(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, dt)
-            core.reanchor()
+            core.reanchor(reset_controller=True)
             first = False
         if flip_spec is not None and runner is None and t >= man.start_s - 1e-9:
             runner = FlipRunner(flip_spec, core.estimator.z_m, core.estimator.q, weight)

@@ -59,6 +59,10 @@ class PlantState:
     rate_rad_s: Vec3  # body FRD
     rotor_speed_rad_s: Vec4  # PX4 quad-X order, >= 0
     on_ground: bool
+    # Mean acceleration the ground reaction imposed over the last step (NED, m/s^2): a
+    # touchdown stops the vehicle within a step, and an accelerometer feels that jolt;
+    # without it the estimator integrates the descent on through the landing.
+    contact_accel_ned_m_s2: Vec3 = (0.0, 0.0, 0.0)
 
 
 class PlantModel:
@@ -211,6 +215,7 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
     wx, wy, wz = state.rate_rad_s
     o1, o2, o3, o4 = state.rotor_speed_rad_s
     on_ground = state.on_ground
+    dvx = dvy = dvz = 0.0  # velocity removed by ground contact this step
     if tau <= 0.0:
         o1, o2, o3, o4 = c1, c2, c3, c4
     # Deviations from the command decay as e^(-t/tau): Omega = c + g e, dOmega/dt = -g e / tau.
@@ -229,6 +234,7 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
         if on_ground:
             up_thrust = f0[0] * m.ground_effect_gain(pz) * (1.0 - 2.0 * (qx * qx + qy * qy))
             if up_thrust <= m.weight:
+                dvx, dvy, dvz = dvx - vx, dvy - vy, dvz - vz
                 vx = vy = vz = wx = wy = wz = 0.0
                 pz = 0.0
                 f0 = f1
@@ -268,14 +274,16 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
         if pz >= 0.0:
             pz = 0.0
             if vz > 0.0:
+                dvz -= vz
                 vz = 0.0
             on_ground = True
         else:
             on_ground = False
         f0 = f1
 
+    inv_dt = 1.0 / dt_s
     return PlantState(state.t_s + dt_s, (px, py, pz), (vx, vy, vz), (qw, qx, qy, qz), (wx, wy, wz),
-                      (c1 + g1, c2 + g2, c3 + g3, c4 + g4), on_ground)
+                      (c1 + g1, c2 + g2, c3 + g3, c4 + g4), on_ground, (dvx * inv_dt, dvy * inv_dt, dvz * inv_dt))
 
 
 def specific_force_body_m_s2(vehicle: Vehicle | PlantModel, state: PlantState) -> Vec3:
@@ -286,15 +294,21 @@ def specific_force_body_m_s2(vehicle: Vehicle | PlantModel, state: PlantState) -
     m = model_for(vehicle)
     thrust = m.k_f * sum(o * o for o in state.rotor_speed_rad_s) * m.ground_effect_gain(state.pos_ned_m[2])
     _, qx, qy, _ = state.q
+    cx, cy, cz = state.contact_accel_ned_m_s2
     if state.on_ground and thrust * (1.0 - 2.0 * (qx * qx + qy * qy)) <= m.weight:
-        # Ground reaction plus thrust exactly cancel gravity: the reading is -g e3 seen in body.
-        return q_rotate_inv(state.q, (0.0, 0.0, -m.g))
+        # Ground reaction plus thrust exactly cancel gravity: the reading is -g e3 seen in body,
+        # plus the jolt of a touchdown in this step.
+        return q_rotate_inv(state.q, (cx, cy, cz - m.g))
+    if cx or cy or cz:
+        jx, jy, jz = q_rotate_inv(state.q, (cx, cy, cz))
+    else:
+        jx = jy = jz = 0.0
     if m.drag_k <= 0.0:
-        return (0.0, 0.0, -thrust * m.inv_mass)
+        return (jx, jy, jz - thrust * m.inv_mass)
     vx, vy, vz = state.vel_ned_m_s
     c = -m.drag_k * math.sqrt(vx * vx + vy * vy + vz * vz)
     dx, dy, dz = q_rotate_inv(state.q, (c * vx, c * vy, c * vz))
-    return (dx, dy, dz - thrust * m.inv_mass)
+    return (dx + jx, dy + jy, dz + jz - thrust * m.inv_mass)
 
 
 def total_disturbance_nm(vehicle: Vehicle | PlantModel, state: PlantState, ext_torque_nm: Vec3,
@@ -344,8 +358,9 @@ def hover_state(vehicle: Vehicle | PlantModel, altitude_m: float, q: Quat = QUAT
                       (w, w, w, w), False)
 
 
-def ground_state(vehicle: Vehicle | PlantModel, t_s: float = 0.0) -> PlantState:
-    """At rest on the ground at the origin, level, rotors stopped."""
+def ground_state(vehicle: Vehicle | PlantModel, t_s: float = 0.0, q: Quat = QUAT_IDENTITY) -> PlantState:
+    """At rest on the ground at the origin, rotors stopped; level unless ``q`` says otherwise
+    (a vehicle left on a slope or knocked over, which arming must refuse)."""
     del vehicle  # the same for every vehicle; kept for a uniform constructor signature
-    return PlantState(t_s, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), QUAT_IDENTITY, (0.0, 0.0, 0.0),
+    return PlantState(t_s, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), q, (0.0, 0.0, 0.0),
                       (0.0, 0.0, 0.0, 0.0), True)

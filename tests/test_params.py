@@ -72,7 +72,7 @@ def test_required_parameters_are_defined(reg):
     for name in ("MC_ROLLRATE_P", "MC_YR_INT_LIM", "ADRC_ESO_BW", "ATT_CTRL", "MPC_THR_HOVER", "COM_IMU_LOSS_T",
                  "NAV_DLL_ACT", "FLIP_W_MAX", "FLIP_THR_FRAC"):
         assert name in reg
-    assert reg.definition("ATT_CTRL").kind == "int" and reg.get("ADRC_ESO_BW") == 250.0
+    assert reg.definition("ATT_CTRL").kind == "int" and reg.get("ADRC_ESO_BW") == reg.default_of("ADRC_ESO_BW")
 
 
 @pytest.mark.parametrize("kwargs", [
@@ -208,7 +208,7 @@ def test_failed_save_keeps_the_old_file_and_removes_the_temp(reg, tmp_path, monk
 def test_missing_file_means_defaults_without_warnings(reg, tmp_path):
     reg.set(FLOAT_PARAM, 42.0)
     assert reg.load(tmp_path / "absent.yaml") == []
-    assert reg.get(FLOAT_PARAM) == 40.0
+    assert reg.get(FLOAT_PARAM) == reg.default_of(FLOAT_PARAM)
 
 
 @pytest.mark.parametrize("content", [b"MC_ROLLRATE_P: [1, 2\n", b"\xff\xfe\x00garbage", b"- a list\n"])
@@ -231,7 +231,7 @@ def test_unknown_or_invalid_entries_in_file_are_reported_and_skipped(reg, tmp_pa
     assert len(warnings) == 3
     assert "NOT_A_PARAM" in warnings[0] and "ADRC_ESO_BW" in warnings[1] and "ATT_CTRL" in warnings[2]
     assert "NOT_A_PARAM" in caplog.text
-    assert reg.get("ADRC_RHO") == 12.5 and reg.get("ADRC_ESO_BW") == 250.0
+    assert reg.get("ADRC_RHO") == 12.5 and reg.get("ADRC_ESO_BW") == reg.default_of("ADRC_ESO_BW")
 
 
 # -- MAVLink parameter protocol ----------------------------------------------------------------
@@ -300,7 +300,7 @@ def test_messages_for_another_system_or_component_are_ignored(svc, reg, system, 
                 read_req(FLOAT_PARAM, system=system, component=component),
                 wire(mavlink.MAVLink_param_request_list_message(system, component)))
     assert [svc.handle(m) for m in requests] == [ParamReply()] * 3
-    assert reg.get(FLOAT_PARAM) == 40.0 and reg.version == 0
+    assert reg.get(FLOAT_PARAM) == reg.default_of(FLOAT_PARAM) and reg.version == 0
 
 
 def test_broadcast_target_is_answered(svc, reg):

@@ -1,0 +1,9 @@
+"""``python -m autopilot``: the daemon's command line (parsing and validation only)."""
+
+from __future__ import annotations
+
+import sys
+
+from autopilot.cli import main
+
+sys.exit(main())

@@ -1,0 +1,66 @@
+"""Command line of the autopilot daemon: flags validated, configs loaded, then Daemon.serve()."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import sys
+from pathlib import Path
+
+from autopilot.config_schema import ConfigError
+from autopilot.controller_config import load_controller_config
+from autopilot.daemon import Daemon, DaemonConfig
+from autopilot.vehicle import load_vehicle
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def port(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a port number: {text!r}") from None
+    if not 1 <= v <= 65535:
+        raise argparse.ArgumentTypeError(f"port must be 1..65535: {text!r}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m autopilot", description="ADRC acrobatic autopilot daemon (MAVLink/UDP)")
+    p.add_argument("--sim-port", type=port, default=4560, help="SITL plant port on 127.0.0.1 (default 4560)")
+    p.add_argument("--gcs-port", type=port, default=14550, help="ground station port (default 14550)")
+    p.add_argument("--api-port", type=port, default=14540, help="offboard API port, MAVSDK (default 14540)")
+    p.add_argument("--config", type=Path, default=REPO / "config" / "controller.yaml", help="controller YAML")
+    p.add_argument("--vehicle", type=Path, default=REPO / "config" / "vehicle.yaml",
+                   help="the controller's vehicle model YAML")
+    p.add_argument("--log-dir", type=Path, default=Path("logs"), help="tlogs, flight record, params (default ./logs)")
+    p.add_argument("--params", type=Path, default=None, help="parameter file (default <log-dir>/params.yaml)")
+    p.add_argument("-v", "--verbose", action="store_true")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    try:
+        cfg = DaemonConfig(sim_port=args.sim_port, gcs_port=args.gcs_port, api_port=args.api_port,
+                           log_dir=args.log_dir, params_file=args.params,
+                           controller=load_controller_config(args.config), vehicle=load_vehicle(args.vehicle))
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        return asyncio.run(_serve(cfg))
+    except KeyboardInterrupt:
+        return 130
+
+
+async def _serve(cfg: DaemonConfig) -> int:
+    try:
+        daemon = Daemon(cfg)
+    except OSError as exc:
+        logging.getLogger(__name__).error("cannot start: %s", exc)
+        return 2
+    return await daemon.serve()

@@ -1,0 +1,497 @@
+"""The vehicle's state machine: arming, modes, the onboard flip, failsafes; owns the flight core.
+
+Pure: every input arrives as a call with the times it needs (sensor time
+from HIL_SENSOR.time_usec for control and IMU timers, wall time for link
+timers so `--speed 0` runs do not trip them), every output is a return
+value or an event in ``events``. The daemon glue only translates MAVLink to
+these calls and back.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import math
+from dataclasses import dataclass, field
+
+from autopilot import modes
+from autopilot.commander_config import CommanderConfig
+from autopilot.core import CoreOutput, FlightCore, ImuInput, Setpoint
+from autopilot.flip import FlipPhase, FlipSpec
+from autopilot.frames import norm, q_from_euler, q_to_euler, tilt_rad
+from autopilot.maneuver import FlipRefused, FlipRunner, check_flip_start
+from autopilot.modes import OffboardSetpoint, Sticks
+from autopilot.px4_modes import FlightMode
+
+log = logging.getLogger(__name__)
+
+
+class Result(enum.IntEnum):
+    """MAV_RESULT values."""
+
+    ACCEPTED = 0
+    TEMPORARILY_REJECTED = 1
+    DENIED = 2
+    UNSUPPORTED = 3
+    FAILED = 4
+
+
+class Severity(enum.IntEnum):
+    """MAV_SEVERITY values."""
+
+    CRITICAL = 2
+    WARNING = 4
+    NOTICE = 5
+    INFO = 6
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    severity: Severity
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class CmdResult:
+    result: Result
+    reason: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.result == Result.ACCEPTED
+
+
+ACCEPTED = CmdResult(Result.ACCEPTED)
+FORCE_MAGIC = 21196  # PX4: COMPONENT_ARM_DISARM param2 that forces (dis)arming
+FLIP_QUEUE_HOLD_S = 1.0  # settled hover before a queued flip starts (sensor time)
+LAND_AFTER_FLIP_S = 2.0  # hover after a flip before landing, when asked to land
+
+
+class LandedState(enum.IntEnum):
+    """MAV_LANDED_STATE values."""
+
+    ON_GROUND = 1
+    IN_AIR = 2
+    TAKEOFF = 3
+    LANDING = 4
+
+
+@dataclass
+class Commander:
+    core: FlightCore
+    cfg: CommanderConfig
+    mode: FlightMode = FlightMode.LOITER
+    armed: bool = False
+    landed: bool = True
+    failsafe: str = ""  # "" none, else the reason
+    events: list[Event] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self._sp = Setpoint()
+        self._last_sensor_t: float | None = None
+        self._last_imu_wall: float | None = None
+        self._home_z = 0.0
+        self._z_hold = 0.0
+        self._yaw_sp = 0.0
+        self._offboard: OffboardSetpoint | None = None
+        self._offboard_times: list[float] = []
+        self._sticks = Sticks()
+        self._sticks_wall: float | None = None
+        self._gcs_wall: float | None = None
+        self._flip: FlipRunner | None = None
+        self._flip_phase: FlipPhase | None = None
+        self._flip_settle_s = 0.0
+        self._flip_queued: tuple[FlipSpec, bool] | None = None
+        self._flip_wait_s = 0.0
+        self._land_after_flip = False
+        self._land_at_s: float | None = None
+        self._armed_s = 0.0
+        self._landed_s = 0.0
+        self._mode_t_s = 0.0
+        self._takeoff_z = 0.0
+        self._obl_hold_until: float | None = None
+        self.last_output: CoreOutput | None = None
+
+    # ----- helpers -----------------------------------------------------------------
+    def _event(self, severity: Severity, text: str) -> None:
+        log.log(logging.WARNING if severity <= Severity.WARNING else logging.INFO, "%s", text)
+        self.events.append(Event(severity, text[:50]))
+
+    def drain_events(self) -> list[Event]:
+        ev, self.events = self.events, []
+        return ev
+
+    @property
+    def sensor_time_s(self) -> float | None:
+        return self._last_sensor_t
+
+    @property
+    def altitude_m(self) -> float:
+        """Estimated height above home (arming point), m."""
+        return self._home_z - self.core.estimator.z_m
+
+    @property
+    def flip_active(self) -> bool:
+        return self._flip is not None
+
+    @property
+    def flip_phase(self) -> FlipPhase | None:
+        return self._flip_phase
+
+    @property
+    def landed_state(self) -> LandedState:
+        if self.landed:
+            return LandedState.ON_GROUND
+        if self.mode == FlightMode.TAKEOFF:
+            return LandedState.TAKEOFF
+        if self.mode == FlightMode.LAND:
+            return LandedState.LANDING
+        return LandedState.IN_AIR
+
+    def _imu_fresh(self, wall_t: float) -> bool:
+        return self._last_imu_wall is not None and wall_t - self._last_imu_wall <= self.cfg.arm_imu_age_s
+
+    def offboard_stream_ok(self, wall_t: float) -> bool:
+        """PX4's rule: a setpoint stream faster than 2 Hz, the last one within COM_OF_LOSS_T."""
+        recent = [t for t in self._offboard_times if wall_t - t <= 1.0]
+        self._offboard_times = recent
+        return len(recent) > 2 and wall_t - recent[-1] <= self.cfg.offboard_loss_s
+
+    def _enter(self, mode: FlightMode, why: str = "") -> None:
+        if self._flip is not None:
+            self._end_flip("FLIP: aborted by mode change", Severity.WARNING)
+        prev, self.mode = self.mode, mode
+        self._mode_t_s = 0.0
+        self._land_at_s = None
+        self.core.reanchor()
+        self._z_hold = self.core.estimator.z_m
+        self._yaw_sp = q_to_euler(self.core.estimator.q)[2]
+        if mode == FlightMode.TAKEOFF:
+            # DO_SET_MODE AUTO.TAKEOFF climbs MIS_TAKEOFF_ALT above home; takeoff() may override.
+            self._takeoff_z = self._home_z - self.cfg.takeoff_alt_m
+        if prev != mode:
+            self._event(Severity.INFO, f"Mode {mode.px4_name}{' (' + why + ')' if why else ''}")
+
+    def _end_flip(self, text: str, severity: Severity = Severity.INFO) -> None:
+        self._flip = None
+        self._flip_phase = None
+        self._event(severity, text)
+
+    # ----- commands ----------------------------------------------------------------
+    def arm(self, wall_t: float, force: bool = False) -> CmdResult:
+        if self.armed:
+            return ACCEPTED
+        if not force:
+            if not self._imu_fresh(wall_t):
+                return CmdResult(Result.DENIED, "Arming denied: no fresh IMU data")
+            tilt = tilt_rad(self.core.estimator.q)
+            if tilt > self.cfg.arm_tilt_max_rad:
+                return CmdResult(Result.DENIED, f"Arming denied: tilted {math.degrees(tilt):.0f} deg")
+            if self.failsafe:
+                return CmdResult(Result.DENIED, f"Arming denied: failsafe ({self.failsafe})")
+            if self.mode == FlightMode.OFFBOARD and not self.offboard_stream_ok(wall_t):
+                return CmdResult(Result.DENIED, "Arming denied: no offboard setpoints")
+        self.armed = True
+        self.failsafe = ""
+        self._home_z = self.core.estimator.z_m
+        self.core.reanchor(reset_controller=True)
+        self.core.reset_motors((0.0, 0.0, 0.0, 0.0))
+        self._z_hold = self._home_z
+        self._yaw_sp = q_to_euler(self.core.estimator.q)[2]
+        self._landed_s = 0.0
+        self._armed_s = 0.0
+        self._event(Severity.INFO, "Armed")
+        return ACCEPTED
+
+    def disarm(self, force: bool = False, reason: str = "") -> CmdResult:
+        if not self.armed:
+            return ACCEPTED
+        if not self.landed and not force:
+            return CmdResult(Result.DENIED, "Disarming denied: in air (force with 21196)")
+        self.armed = False
+        if self._flip is not None:
+            self._end_flip("FLIP: aborted by disarm", Severity.WARNING)
+        self._flip_queued = None
+        self._event(Severity.INFO if not reason else Severity.CRITICAL, f"Disarmed{': ' + reason if reason else ''}")
+        return ACCEPTED
+
+    def set_mode(self, mode: FlightMode, wall_t: float) -> CmdResult:
+        if mode == FlightMode.OFFBOARD and not self.offboard_stream_ok(wall_t):
+            return CmdResult(Result.DENIED, "Offboard denied: no setpoint stream (>2 Hz)")
+        if mode == FlightMode.TAKEOFF and not self.armed:
+            return CmdResult(Result.DENIED, "Takeoff denied: not armed")
+        if self.failsafe and self.armed:
+            # The pilot takes over from a failsafe by choosing a mode, as in PX4.
+            self._event(Severity.NOTICE, f"Failsafe ({self.failsafe}) cleared by mode change")
+            self.failsafe = ""
+            self._obl_hold_until = None
+        self._enter(mode)
+        return ACCEPTED
+
+    def takeoff(self, altitude_m: float) -> CmdResult:
+        if not self.armed:
+            return CmdResult(Result.DENIED, "Takeoff denied: not armed")
+        if not (math.isfinite(altitude_m)):
+            altitude_m = self.cfg.takeoff_alt_m
+        if not 0.5 <= altitude_m <= 100.0:
+            return CmdResult(Result.DENIED, f"Takeoff denied: altitude {altitude_m:.1f} m not in 0.5..100")
+        self._enter(FlightMode.TAKEOFF)
+        self._takeoff_z = self._home_z - altitude_m
+        return ACCEPTED
+
+    def land(self) -> CmdResult:
+        self._enter(FlightMode.LAND)
+        return ACCEPTED
+
+    def flip(self, axis: int, turns: float, rate_max_rad_s: float, ramp_s: float,
+             land_after: bool = False) -> CmdResult:
+        """The onboard flip. During a takeoff it is queued and starts once the vehicle
+        holds its altitude (sensor time), so a scripted arm-takeoff-flip-land flow runs
+        entirely on simulation time and is deterministic in lockstep."""
+        if not self.armed:
+            return CmdResult(Result.DENIED, "Flip denied: disarmed")
+        if self.failsafe:
+            return CmdResult(Result.DENIED, f"Flip denied: failsafe ({self.failsafe})")
+        if self._flip is not None or self._flip_queued is not None:
+            return CmdResult(Result.TEMPORARILY_REJECTED, "Flip denied: a flip is running")
+        try:
+            spec = FlipSpec(axis=axis, turns=turns, rate_max_rad_s=rate_max_rad_s or self.cfg.flip_rate_max_rad_s,
+                            ramp_up_s=ramp_s or self.cfg.flip_ramp_s, ramp_down_s=ramp_s or self.cfg.flip_ramp_s,
+                            elevation_s=self.cfg.flip_elevation_s, hover_s=0.4,
+                            thrust_elevation=self.cfg.flip_thrust_elevation, thrust_flip=self.cfg.flip_thrust_frac)
+        except ValueError as exc:
+            return CmdResult(Result.DENIED, f"Flip denied: {exc}")
+        if self.mode == FlightMode.TAKEOFF:
+            if self._takeoff_z > self._home_z - self.cfg.flip_min_alt_m:
+                return CmdResult(Result.DENIED, "Flip denied: takeoff altitude below FLIP_MIN_ALT")
+            self._flip_queued = (spec, land_after)
+            self._event(Severity.INFO, "FLIP: queued until takeoff completes")
+            return ACCEPTED
+        if self.landed or self.mode == FlightMode.LAND:
+            return CmdResult(Result.DENIED, "Flip denied: not in stable flight")
+        try:
+            check_flip_start(self.core.estimator.q, self.altitude_m, self.cfg.flip_min_alt_m,
+                             self.cfg.flip_max_tilt_rad)
+        except FlipRefused as exc:
+            return CmdResult(Result.DENIED, f"Flip denied: {exc}")
+        self._start_flip(spec, land_after)
+        return ACCEPTED
+
+    def _start_flip(self, spec: FlipSpec, land_after: bool) -> None:
+        self._flip = FlipRunner(spec, self.core.estimator.z_m, self.core.estimator.q, self.cfg.weight_n)
+        self._flip_phase = None
+        self._flip_settle_s = 0.0
+        self._land_after_flip = land_after
+        self._event(Severity.INFO, f"FLIP: start {spec.turns:+g} turn(s) axis {'rpy'[spec.axis]}")
+
+    def _start_queued_flip(self, dt: float) -> None:
+        """A queued flip starts after FLIP_QUEUE_HOLD_S of settled hover in LOITER."""
+        if self._flip_queued is None:
+            return
+        if self.mode != FlightMode.LOITER:
+            if self.mode != FlightMode.TAKEOFF:
+                self._flip_queued = None
+                self._event(Severity.WARNING, "FLIP: queued flip dropped (mode change)")
+            return
+        est = self.core.estimator
+        steady = (tilt_rad(est.q) < self.cfg.flip_max_tilt_rad and abs(est.vz_m_s) < 0.2
+                  and abs(est.z_m - self._z_hold) < 0.3)
+        self._flip_wait_s = self._flip_wait_s + dt if steady else 0.0
+        if self._flip_wait_s >= FLIP_QUEUE_HOLD_S:
+            spec, land_after = self._flip_queued
+            self._flip_queued = None
+            self._flip_wait_s = 0.0
+            try:
+                check_flip_start(est.q, self.altitude_m, self.cfg.flip_min_alt_m, self.cfg.flip_max_tilt_rad)
+            except FlipRefused as exc:
+                self._event(Severity.WARNING, f"FLIP: queued flip refused: {exc}")
+                return
+            self._start_flip(spec, land_after)
+
+    # ----- streams -----------------------------------------------------------------
+    def on_offboard_setpoint(self, osp: OffboardSetpoint, wall_t: float) -> None:
+        self._offboard = osp
+        self._offboard_times.append(wall_t)
+        if len(self._offboard_times) > 200:
+            del self._offboard_times[:100]
+
+    def on_sticks(self, sticks: Sticks, wall_t: float) -> None:
+        self._sticks = sticks
+        self._sticks_wall = wall_t
+
+    def on_gcs_heartbeat(self, wall_t: float) -> None:
+        self._gcs_wall = wall_t
+
+    # ----- periodic ----------------------------------------------------------------
+    def check_links(self, wall_t: float) -> None:
+        """Wall-clock watchdogs: call often (telemetry tick); IMU silence, GCS loss, offboard loss."""
+        cfg = self.cfg
+        if self.armed and self._last_imu_wall is not None and wall_t - self._last_imu_wall > cfg.sim_loss_s:
+            self.failsafe = "IMU lost"
+            self.disarm(force=True, reason="IMU lost, motors off")
+        if (self.armed and cfg.dll_act != 0 and self._gcs_wall is not None
+                and wall_t - self._gcs_wall > cfg.dl_loss_s and not self.failsafe):
+            self.failsafe = "GCS link lost"
+            self._event(Severity.CRITICAL, "Failsafe: GCS link lost")
+            self._enter(FlightMode.LOITER if cfg.dll_act == 1 else FlightMode.LAND, "failsafe")
+        if self.armed and self.mode == FlightMode.OFFBOARD:
+            self._check_offboard(wall_t)
+        manual = self.mode in (FlightMode.STABILIZED, FlightMode.ACRO)
+        sticks_lost = self._sticks_wall is None or wall_t - self._sticks_wall > cfg.sticks_loss_s
+        if self.armed and manual and sticks_lost and not self.landed and self._flip is None:
+            self.failsafe = "manual control lost"
+            self._event(Severity.CRITICAL, "Failsafe: manual control lost")
+            self._enter(FlightMode.LAND, "failsafe")
+        if self._obl_hold_until is not None and wall_t >= self._obl_hold_until:
+            self._obl_hold_until = None
+            if self.armed and self.mode == FlightMode.LOITER:
+                self._enter(FlightMode.LAND, "failsafe")
+
+    def _check_offboard(self, wall_t: float) -> None:
+        cfg = self.cfg
+        last = self._offboard_times[-1] if self._offboard_times else -math.inf
+        if wall_t - last <= cfg.offboard_loss_s:
+            return
+        self.failsafe = "offboard lost"
+        self._event(Severity.CRITICAL, "Failsafe: offboard setpoints lost")
+        # Level and hold altitude; land after COM_OBL_HOLD_T (action 1) or at once (action 0).
+        self._enter(FlightMode.LOITER, "failsafe")
+        self._obl_hold_until = wall_t + (cfg.obl_hold_s if cfg.obl_act == 1 else 0.0)
+
+    def step(self, imu: ImuInput, sensor_t_s: float, wall_t_s: float) -> CoreOutput:
+        """One control step for one IMU sample; returns the core output (motor commands)."""
+        cfg = self.cfg
+        last = self._last_sensor_t
+        dt = cfg.dt_nominal_s
+        if last is not None:
+            gap = sensor_t_s - last
+            if gap <= 0.0:
+                self._event(Severity.WARNING, "IMU time went backwards: new time base")
+                if self.armed:
+                    self.failsafe = "IMU time reset"
+                    self.disarm(force=True, reason="IMU time reset")
+            elif gap > cfg.imu_loss_s:
+                if self.armed:
+                    self.failsafe = "IMU stale"
+                    self.disarm(force=True, reason=f"IMU stale {gap * 1000:.0f} ms, motors off")
+                else:
+                    self._event(Severity.WARNING, f"IMU gap {gap * 1000:.0f} ms")
+            else:
+                # Sensor time has microsecond resolution: rounding keeps dt bit-stable
+                # from step to step, so gains that depend on dt are not recomputed.
+                dt = min(max(round(gap * 1e6) * 1e-6, cfg.dt_min_s), cfg.dt_max_s)
+        self._last_sensor_t = sensor_t_s
+        self._last_imu_wall = wall_t_s
+        if not self.armed and self.failsafe in ("IMU stale", "IMU lost", "IMU time reset"):
+            self.failsafe = ""  # samples flow again: a new arming may clear it
+        if self.armed and self.mode == FlightMode.OFFBOARD:
+            self._check_offboard(wall_t_s)  # per step: detection within one control period
+        if self.armed:
+            self._start_queued_flip(dt)
+            self._armed_s += dt
+            if self._land_at_s is not None and self.mode == FlightMode.LOITER and self._mode_t_s >= self._land_at_s:
+                self._land_at_s = None
+                self._enter(FlightMode.LAND, "after flip")
+        sp = self._sp
+        self._setpoint(sp, dt, wall_t_s)
+        out = self.core.step(imu, sp, dt)
+        if self._flip is not None:
+            self._flip.advance(dt)
+        self._update_landed(out, dt)
+        self._mode_t_s += dt
+        self.last_output = out
+        return out
+
+    def _sticks_now(self, wall_t: float) -> Sticks:
+        if self._sticks_wall is None or wall_t - self._sticks_wall > self.cfg.sticks_loss_s:
+            return Sticks(throttle=0.0 if self.mode in (FlightMode.STABILIZED, FlightMode.ACRO) else 0.5)
+        return self._sticks
+
+    def _setpoint(self, sp: Setpoint, dt: float, wall_t: float) -> None:
+        cfg = self.cfg
+        est = self.core.estimator
+        lim = cfg.limits
+        if not self.armed:
+            self.core.reanchor()
+            sp.motors_on = False
+            return
+        sp.motors_on = True
+        level = modes.level_quat(est.q)
+        if self._flip is not None:
+            phase = self._flip.setpoint(sp)
+            if phase != self._flip_phase:
+                self._flip_phase = phase
+                self._event(Severity.INFO, f"FLIP: {phase.name}")
+            if phase == FlipPhase.DONE:
+                settled = tilt_rad(est.q) < math.radians(3.0) and norm(est.last_gyro_rad_s) < 0.5
+                self._flip_settle_s = self._flip_settle_s + dt if settled else 0.0
+                if self._flip_settle_s >= 0.3:
+                    z_hold = self._flip.z_hold_m
+                    land_after = self._land_after_flip
+                    self._end_flip("FLIP: complete, level")
+                    self._enter(FlightMode.LOITER)
+                    self._z_hold = z_hold
+                    self._land_at_s = self._mode_t_s + LAND_AFTER_FLIP_S if land_after else None
+            return
+        mode = self.mode
+        sticks = self._sticks_now(wall_t)
+        if self.landed and mode in (FlightMode.LOITER, FlightMode.LAND, FlightMode.ALTCTL):
+            climb = modes.altctl_climb_rate(sticks, lim) if mode == FlightMode.ALTCTL else None
+            if climb is None or climb >= 0.0:
+                modes.idle(sp, level, cfg.idle_thrust_n)
+                self.core.altitude.reset()
+                self._z_hold = est.z_m
+                return
+        if mode == FlightMode.OFFBOARD and self._offboard is not None:
+            modes.offboard(sp, self._offboard, lim)
+        elif mode == FlightMode.ACRO:
+            modes.acro(sp, sticks, lim)
+        elif mode == FlightMode.STABILIZED:
+            self._yaw_sp += sticks.yaw * lim.yaw_rate_max_rad_s * dt
+            modes.stabilized(sp, sticks, self._yaw_sp, lim)
+        elif mode == FlightMode.ALTCTL:
+            self._yaw_sp += sticks.yaw * lim.yaw_rate_max_rad_s * dt
+            q_t = q_from_euler(sticks.roll * lim.tilt_max_rad, -sticks.pitch * lim.tilt_max_rad, self._yaw_sp)
+            climb = modes.altctl_climb_rate(sticks, lim)
+            if climb is None:
+                modes.altitude_hold(sp, q_t, self._z_hold)
+            else:
+                modes.climb_rate(sp, q_t, climb)
+                self._z_hold = est.z_m
+        elif mode == FlightMode.TAKEOFF and self.landed and self._armed_s < cfg.spoolup_s:
+            # PX4's COM_SPOOLUP_TIME: rotors at idle for a fixed (sensor) time after
+            # arming, which also makes arm-then-takeoff independent of GCS latency.
+            modes.idle(sp, level, cfg.idle_thrust_n)
+            self._z_hold = est.z_m
+        elif mode == FlightMode.TAKEOFF:
+            # Ramp the altitude setpoint at MPC_TKO_SPEED, PX4-style smooth takeoff.
+            self._z_hold = max(self._takeoff_z, self._z_hold - cfg.takeoff_speed_m_s * dt)
+            modes.altitude_hold(sp, level, self._z_hold)
+            if est.z_m - self._takeoff_z < 0.15:
+                self._enter(FlightMode.LOITER, "takeoff done")
+                self._z_hold = self._takeoff_z
+        elif mode == FlightMode.LAND:
+            modes.climb_rate(sp, level, cfg.land_speed_m_s)
+        else:  # LOITER, and OFFBOARD before any setpoint
+            modes.altitude_hold(sp, level, self._z_hold)
+
+    def _update_landed(self, out: CoreOutput, dt: float) -> None:
+        est = self.core.estimator
+        alt = self.altitude_m
+        if self.landed:
+            if self.armed and (alt > 0.3 or est.vz_m_s < -0.5):
+                self.landed = False
+            return
+        low_thrust = out.allocation.thrust_n < 0.6 * self.cfg.weight_n
+        descending = self.mode == FlightMode.LAND or low_thrust
+        if self.armed and alt < 0.2 and abs(est.vz_m_s) < 0.3 and descending:
+            self._landed_s += dt
+        else:
+            self._landed_s = 0.0
+        if not self.armed and alt < 0.3:
+            self.landed = True
+        if self._landed_s >= 0.5:
+            self.landed = True
+            self._event(Severity.INFO, "Landed")
+            if self.mode == FlightMode.LAND:
+                self.disarm()

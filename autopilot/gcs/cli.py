@@ -1,0 +1,293 @@
+"""``python -m autopilot.gcs``: argparse (every flag validated), the subcommands, printing, exit status.
+
+Exit status: 0 the vehicle did what was asked; 1 it did not (e.g. a flip
+aborted) or the port is unusable; 2 bad flags (argparse); 3 no vehicle
+within --timeout; 4 a command or value refused (the MAV_RESULT name and
+the vehicle's STATUSTEXT reason are printed); 5 a wait timed out. Waits
+that take flight time (takeoff, land, flip) get --timeout on top of the
+time the flight itself needs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import math
+import os
+import re
+import sys
+from collections.abc import Awaitable, Callable
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.gcs import params
+from autopilot.gcs.connection import MavEndpoint
+from autopilot.gcs.errors import EXIT_OK, GcsError
+from autopilot.gcs.flip import FlipRequest, fly_flip
+from autopilot.gcs.offboard import fly_rates
+from autopilot.gcs.vehicle import LandedState, Vehicle
+from autopilot.px4_modes import mode_from_name
+
+M = mavlink
+MODE_NAMES = ("STABILIZED", "ALTCTL", "POSCTL", "ACRO", "OFFBOARD", "AUTO.LOITER", "HOLD", "AUTO.LAND", "AUTO.TAKEOFF")
+MAX_RATE_RAD_S = 50.0  # the vehicle drops body-rate setpoints above this
+COMMON_DEFAULTS = {"port": 14550, "host": "127.0.0.1", "timeout": 10.0, "sysid": 1, "quiet": False}
+_PARAM_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,15}\Z")
+
+
+def _number(text: str, lo: float, hi: float, what: str, lo_open: bool = False) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what}: not a number: {text!r}") from None
+    if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
+        raise argparse.ArgumentTypeError(f"{what} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}]: {text!r}")
+    return v
+
+
+def number(lo: float, hi: float, what: str, lo_open: bool = False) -> Callable[[str], float]:
+    return lambda text: _number(text, lo, hi, what, lo_open)
+
+
+def integer(lo: int, hi: int, what: str) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what}: not an integer: {text!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{what} must be in [{lo}, {hi}]: {text!r}")
+        return v
+    return parse
+
+
+def turns(text: str) -> float:
+    v = _number(text, -10.0, 10.0, "turns")
+    if v == 0.0:
+        raise argparse.ArgumentTypeError("turns must be non-zero (the sign is the direction)")
+    return v
+
+
+def mode_name(text: str) -> str:
+    if mode_from_name(text) is None:
+        raise argparse.ArgumentTypeError(f"unknown mode {text!r} (one of {', '.join(MODE_NAMES)})")
+    return text.strip().upper()
+
+
+def param_name(text: str) -> str:
+    if not _PARAM_NAME.match(text):
+        raise argparse.ArgumentTypeError(f"not a parameter name (letters, digits, _; at most 16): {text!r}")
+    return text.upper()
+
+
+def param_value(text: str) -> str:
+    _number(text, -math.inf, math.inf, "value")  # finite number; the vehicle's type decides int or float
+    return text
+
+
+def build_parser() -> argparse.ArgumentParser:
+    # Common flags go before or after the subcommand; SUPPRESS keeps a subparser from resetting them.
+    common = argparse.ArgumentParser(add_help=False, argument_default=argparse.SUPPRESS)
+    common.add_argument("--port", type=integer(1, 65535, "port"),
+                        help="UDP port the vehicle sends its GCS link to (default 14550)")
+    common.add_argument("--host", help="address to listen on (default 127.0.0.1)")
+    common.add_argument("--timeout", type=number(0.0, 3600.0, "timeout", lo_open=True),
+                        help="seconds to wait for the vehicle and for each step (default 10)")
+    common.add_argument("--sysid", type=integer(1, 255, "sysid"),
+                        help="system id of the vehicle to talk to (default 1); we are 255/190")
+    common.add_argument("-q", "--quiet", action="store_true", help="only results and errors")
+    top = argparse.ArgumentParser(prog="python -m autopilot.gcs", parents=[common],
+                                  description="Ground station for the ADRC acrobatic autopilot (MAVLink 2 / UDP).")
+    sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def add(name: str, help_: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, parents=[common], help=help_, description=help_)
+
+    add("status", "print mode, armed, landed state, altitude and attitude")
+    add("arm", "arm the motors").add_argument("--force", action="store_true", help="skip the pre-arm checks")
+    add("disarm", "disarm the motors").add_argument("--force", action="store_true", help="even in the air")
+    add("mode", "switch flight mode and wait for the heartbeat to show it").add_argument(
+        "name", type=mode_name, metavar="NAME", help=", ".join(MODE_NAMES))
+    add("takeoff", "take off (must be armed) and wait for AUTO.LOITER at the altitude").add_argument(
+        "altitude_m", type=number(0.5, 100.0, "takeoff altitude (m)"), metavar="ALT", help="m above home")
+    add("land", "land and wait until on the ground and disarmed")
+    param = add("param", "read, write or list parameters")
+    psub = param.add_subparsers(dest="param_command", required=True, metavar="ACTION")
+    psub.add_parser("get", parents=[common], help="print one parameter").add_argument("name", type=param_name, metavar="NAME")
+    pset = psub.add_parser("set", parents=[common], help="write one parameter and check the echo")
+    pset.add_argument("name", type=param_name, metavar="NAME")
+    pset.add_argument("value", type=param_value, metavar="VALUE")
+    psub.add_parser("list", parents=[common], help="print every parameter")
+    rates = add("rates", "fly OFFBOARD body rates for a while, then AUTO.LOITER")
+    for axis in ("roll", "pitch", "yaw"):
+        rates.add_argument(f"{axis}_rad_s", type=number(-MAX_RATE_RAD_S, MAX_RATE_RAD_S, f"{axis} rate (rad/s)"),
+                           metavar=axis.upper(), help=f"{axis} rate, rad/s (FRD)")
+    rates.add_argument("thrust", type=number(0.0, 1.0, "thrust"), metavar="THRUST", help="collective 0..1 of max")
+    rates.add_argument("--duration", dest="duration_s", type=number(0.0, 600.0, "duration (s)", lo_open=True),
+                       required=True, help="seconds in OFFBOARD")
+    flip = add("flip", "arm, take off, flip, hover, land; print rotation and altitude loss")
+    flip.add_argument("--axis", choices=("roll", "pitch"), required=True)
+    flip.add_argument("--turns", type=turns, required=True, help="signed turns (negative: back-flip)")
+    flip.add_argument("--alt", dest="altitude_m", metavar="M", type=number(0.5, 100.0, "flip altitude (m)"),
+                      default=5.0, help="altitude above home to flip at, m (default 5)")
+    flip.add_argument("--rate-max", dest="rate_max_rad_s", metavar="W",
+                      type=number(0.0, 60.0, "rate max (rad/s)", lo_open=True), default=0.0, help="peak rate, rad/s (default: the vehicle's FLIP_W_MAX; 26 streamed)")
+    flip.add_argument("--ramp", dest="ramp_s", metavar="T", type=number(0.0, 2.0, "ramp (s)", lo_open=True),
+                      default=0.0, help="rate ramp time, s (default: the vehicle's FLIP_RAMP_T; 0.2 streamed)")
+    flip.add_argument("--stream", action="store_true", help="stream eq 14 w_d(t) from the ground (OFFBOARD)")
+    watch = add("watch", "print telemetry until Ctrl-C or --duration")
+    watch.add_argument("--duration", dest="duration_s", type=number(0.0, 1e6, "duration (s)", lo_open=True))
+    watch.add_argument("--rate", dest="rate_hz", type=number(0.0, 50.0, "rate (Hz)", lo_open=True), default=2.0,
+                       help="lines per second (default 2)")
+    return top
+
+
+def parse_args(argv: list[str] | None) -> tuple[argparse.Namespace, argparse.ArgumentParser]:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    for name, default in COMMON_DEFAULTS.items():  # not set_defaults: the parent's actions are shared objects
+        if not hasattr(args, name):
+            setattr(args, name, default)
+    if args.command == "flip":
+        try:
+            flip_request(args).spec()
+        except ValueError as exc:
+            parser.error(f"flip: {exc}")
+    return args, parser
+
+
+def flip_request(args: argparse.Namespace) -> FlipRequest:
+    return FlipRequest(axis=("roll", "pitch").index(args.axis), turns=args.turns, altitude_m=args.altitude_m,
+                       rate_max_rad_s=args.rate_max_rad_s, ramp_s=args.ramp_s, stream=args.stream)
+
+
+# -- subcommands ------------------------------------------------------------------------------------------
+def _state_line(v: Vehicle) -> str:
+    att = v.attitude
+    angles = " ".join(f"{n} {math.degrees(a):+6.1f}" for n, a in zip(("roll", "pitch", "yaw"),
+                      (att.roll_rad, att.pitch_rad, att.yaw_rad))) if att else "attitude ?"
+    return (f"{v.mode_name:<12} {'ARMED' if v.armed else 'disarmed':<8} "
+            f"{LandedState.NAMES.get(v.landed_state, '?'):<9} alt {v.altitude_m:6.2f} m  {angles} deg")
+
+
+async def cmd_status(v: Vehicle, args: argparse.Namespace) -> int:
+    # All three are streamed by default (>= 2 Hz); REQUEST_MESSAGE would be quicker, but the daemon fails
+    # it for every message but AUTOPILOT_VERSION (see the report), so only wait for the streams.
+    wanted = ("EXTENDED_SYS_STATE", "ATTITUDE", "LOCAL_POSITION_NED")
+    await v.wait_state(lambda s: all(k in s.link.latest for k in wanted), ", ".join(wanted))
+    att = v.attitude
+    assert att is not None
+    print(f"vehicle   system {v.link.target_system}, mode {v.mode_name}")
+    print(f"armed     {'yes' if v.armed else 'no'}")
+    print(f"landed    {LandedState.NAMES.get(v.landed_state, '?')}")
+    print(f"altitude  {v.altitude_m:.2f} m")
+    print(f"attitude  roll {math.degrees(att.roll_rad):+.1f} pitch {math.degrees(att.pitch_rad):+.1f} "
+          f"yaw {math.degrees(att.yaw_rad):+.1f} deg")
+    return EXIT_OK
+
+
+async def cmd_arm(v: Vehicle, args: argparse.Namespace) -> int:
+    await v.arm(args.force)
+    print("armed")
+    return EXIT_OK
+
+
+async def cmd_disarm(v: Vehicle, args: argparse.Namespace) -> int:
+    await v.disarm(args.force)
+    print("disarmed")
+    return EXIT_OK
+
+
+async def cmd_mode(v: Vehicle, args: argparse.Namespace) -> int:
+    mode = mode_from_name(args.name)
+    assert mode is not None
+    await v.set_mode(args.name, mode)
+    print(f"mode {mode.px4_name}")
+    return EXIT_OK
+
+
+async def cmd_takeoff(v: Vehicle, args: argparse.Namespace) -> int:
+    await v.takeoff(args.altitude_m)
+    print(f"hovering in {v.mode_name} at {v.altitude_m:.2f} m")
+    return EXIT_OK
+
+
+async def cmd_land(v: Vehicle, args: argparse.Namespace) -> int:
+    await v.land()
+    print("landed, disarmed")
+    return EXIT_OK
+
+
+def _fmt(p: params.Param) -> str:
+    return f"{p.name} {p.value if p.is_int else str(np.float32(p.value))}"  # shortest float32 repr
+
+
+async def cmd_param(v: Vehicle, args: argparse.Namespace) -> int:
+    if args.param_command == "get":
+        print(_fmt(await params.get(v.link, args.name, v.timeout_s)))
+    elif args.param_command == "set":
+        print(_fmt(await params.set_value(v.link, args.name, args.value, v.timeout_s)))
+    else:
+        for p in await params.list_all(v.link, v.timeout_s):
+            print(_fmt(p))
+    return EXIT_OK
+
+
+async def cmd_rates(v: Vehicle, args: argparse.Namespace) -> int:
+    await fly_rates(v, (args.roll_rad_s, args.pitch_rad_s, args.yaw_rad_s), args.thrust, args.duration_s)
+    print(f"OFFBOARD rates for {args.duration_s:g} s done; now {v.mode_name} at {v.altitude_m:.2f} m")
+    return EXIT_OK
+
+
+async def cmd_flip(v: Vehicle, args: argparse.Namespace) -> int:
+    req = flip_request(args)
+    r = await fly_flip(v, req)
+    print(f"flip {args.axis} {req.turns:+g} turn(s) {'streamed' if req.stream else 'onboard'}: "
+          f"rotation {r.rotation_deg:+.0f} deg (from {r.samples} attitude samples), "
+          f"max altitude loss {r.altitude_loss_m:.2f} m; landed and disarmed")
+    return EXIT_OK
+
+
+async def cmd_watch(v: Vehicle, args: argparse.Namespace) -> int:
+    v.link.add_listener(lambda m: print(f"[vehicle] {m.text}", flush=True) if m.get_type() == "STATUSTEXT" else None)
+    loop = asyncio.get_running_loop()
+    t0 = loop.time()
+    while args.duration_s is None or loop.time() - t0 < args.duration_s:
+        print(f"{loop.time() - t0:7.1f} s  {_state_line(v)}", flush=True)
+        await asyncio.sleep(1.0 / args.rate_hz)
+    return EXIT_OK
+
+
+COMMANDS: dict[str, Callable[[Vehicle, argparse.Namespace], Awaitable[int]]] = {
+    "status": cmd_status, "arm": cmd_arm, "disarm": cmd_disarm, "mode": cmd_mode, "takeoff": cmd_takeoff,
+    "land": cmd_land, "param": cmd_param, "rates": cmd_rates, "flip": cmd_flip, "watch": cmd_watch}
+
+
+async def run(args: argparse.Namespace) -> int:
+    link = MavEndpoint(target_system=args.sysid)
+    await link.open(args.port, args.host)
+    try:
+        await link.wait_heartbeat(args.timeout)
+        return await COMMANDS[args.command](Vehicle(link, args.timeout), args)
+    finally:
+        link.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    args, _ = parse_args(argv)
+    logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO, stream=sys.stderr,
+                        format="%(message)s")
+    if args.quiet:
+        logging.getLogger("autopilot.gcs.connection").setLevel(logging.WARNING)
+    try:
+        return asyncio.run(run(args))
+    except GcsError as exc:
+        print(f"gcs {args.command}: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        return EXIT_OK if args.command == "watch" else 130
+    except BrokenPipeError:  # `... | head`: the reader left; not an error of ours
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - stop the interpreter's flush at exit from failing
+        return EXIT_OK

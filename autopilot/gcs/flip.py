@@ -1,0 +1,189 @@
+"""Flip flows: arm, take off, settle, flip (onboard command or ground-streamed eq 14), hover, land.
+
+Onboard: MAV_CMD_USER_1 (param1 axis, param2 signed turns, param3 w_max,
+param4 ramp; 0 = the vehicle's FLIP_* defaults), then the vehicle reports
+its phases as STATUSTEXT "FLIP: <PHASE>" and ends with "FLIP: complete,
+level" in AUTO.LOITER. Streamed: the paper's w_d(t) from
+autopilot.flip.FlipTrajectory, sent as OFFBOARD body-rate setpoints at
+100 Hz of wall time (so the SITL should run at --speed 1), thrust as the
+trajectory's multiple of the weight times MPC_THR_HOVER; then a level
+attitude setpoint keeping the heading, then AUTO.LOITER.
+
+While flipping, the rotation is summed from consecutive ATTITUDE_QUATERNION
+samples (body-frame increments, each < 180 deg at the 200 Hz asked for) and
+the altitude loss is the start altitude minus the lowest LOCAL_POSITION_NED.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.flip import FlipSpec, FlipTrajectory
+from autopilot.frames import Quat, q_conj, q_from_euler, q_mul, tilt_rad
+from autopilot.gcs import params
+from autopilot.gcs.errors import GcsError, Refused
+from autopilot.gcs.offboard import PRE_STREAM_S, SetpointStream, enter_offboard
+from autopilot.gcs.vehicle import Vehicle, at_altitude
+from autopilot.px4_modes import FlightMode
+
+M = mavlink
+log = logging.getLogger(__name__)
+MAV_CMD_FLIP = M.MAV_CMD_USER_1
+LEVEL_S = 1.0  # level attitude setpoint after the streamed rotation
+HOVER_AFTER_S = 2.0
+TELEMETRY_HZ = 200.0  # ATTITUDE_QUATERNION / LOCAL_POSITION_NED while flipping
+STABLE_SAMPLES = 10  # consecutive LOCAL_POSITION_NED samples of steady, level hover before flipping
+STABLE_CLIMB_M_S = 0.2
+STABLE_TILT_RAD = math.radians(3.0)
+
+
+@dataclass(frozen=True)
+class FlipRequest:
+    axis: int  # 0 roll, 1 pitch
+    turns: float  # signed
+    altitude_m: float = 5.0
+    rate_max_rad_s: float = 0.0  # 0 = default (vehicle's FLIP_W_MAX onboard, 26 rad/s streamed)
+    ramp_s: float = 0.0  # 0 = default (FLIP_RAMP_T onboard, 0.2 s streamed)
+    stream: bool = False
+
+    def spec(self) -> FlipSpec:
+        """The eq 14 trajectory with FlipSpec's defaults for what the request leaves at 0 (ValueError if bad)."""
+        d = FlipSpec()
+        ramp = self.ramp_s or d.ramp_up_s
+        return FlipSpec(axis=self.axis, turns=self.turns, rate_max_rad_s=self.rate_max_rad_s or d.rate_max_rad_s,
+                        ramp_up_s=ramp, ramp_down_s=ramp)
+
+
+@dataclass(frozen=True)
+class FlipResult:
+    rotation_deg: float  # about the flip axis, from attitude telemetry
+    altitude_loss_m: float  # start altitude minus the lowest one seen while flipping
+    samples: int  # attitude samples the rotation was summed from
+
+
+class FlipMonitor:
+    """Listener summing body-axis rotation and tracking the lowest altitude while attached."""
+
+    def __init__(self, axis: int, start_altitude_m: float) -> None:
+        self.axis = axis
+        self.start_altitude_m = start_altitude_m
+        self.min_altitude_m = start_altitude_m
+        self.rotation_rad = 0.0
+        self.samples = 0
+        self._q: Quat | None = None
+
+    def __call__(self, m: Any) -> None:
+        kind = m.get_type()
+        if kind == "LOCAL_POSITION_NED":
+            self.min_altitude_m = min(self.min_altitude_m, -m.z)
+        elif kind == "ATTITUDE_QUATERNION":
+            q = (m.q1, m.q2, m.q3, m.q4)
+            if self._q is not None:
+                dq = q_mul(q_conj(self._q), q)  # body-frame increment
+                if dq[0] < 0.0:
+                    dq = (-dq[0], -dq[1], -dq[2], -dq[3])
+                v = dq[1:]
+                s = math.sqrt(sum(x * x for x in v))
+                if s > 1e-12:
+                    self.rotation_rad += 2.0 * math.atan2(s, dq[0]) * v[self.axis] / s
+            self._q = q
+            self.samples += 1
+
+    def result(self) -> FlipResult:
+        return FlipResult(math.degrees(self.rotation_rad), max(0.0, self.start_altitude_m - self.min_altitude_m),
+                          self.samples)
+
+
+async def wait_stable_hover(v: Vehicle, altitude_m: float) -> None:
+    count = 0
+
+    def steady(m: Any) -> bool:
+        nonlocal count
+        if m.get_type() != "LOCAL_POSITION_NED":
+            return False
+        att = v.attitude
+        ok = (at_altitude(v, altitude_m) and abs(v.climb_rate_m_s) < STABLE_CLIMB_M_S and att is not None
+              and tilt_rad(q_from_euler(att.roll_rad, att.pitch_rad, 0.0)) < STABLE_TILT_RAD)
+        count = count + 1 if ok else 0
+        return count >= STABLE_SAMPLES
+
+    await v.link.wait_for(steady, v.timeout_s, f"a steady level hover at {altitude_m:g} m")
+
+
+async def _onboard(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> None:
+    mark = v.link.rx_count
+    await v.command(MAV_CMD_FLIP, req.axis, req.turns, req.rate_max_rad_s, req.ramp_s, what="flip (MAV_CMD_USER_1)")
+    end = await v.link.wait_for(
+        lambda m: m.get_type() == "STATUSTEXT" and m.rx_index > mark
+        and (m.text.startswith("FLIP: complete") or m.text.startswith("FLIP: aborted")),
+        v.timeout_s + spec.times_s()[5], "FLIP: complete")
+    if not end.text.startswith("FLIP: complete"):
+        raise GcsError(f"flip failed: {end.text}")
+
+
+async def _streamed(v: Vehicle, spec: FlipSpec, hover: float) -> None:
+    traj = FlipTrajectory(spec)
+    att = v.attitude
+    level = q_from_euler(0.0, 0.0, att.yaw_rad if att is not None else 0.0)
+
+    def flip_setpoint(t_s: float) -> Any:
+        s = traj.sample(t_s)
+        thrust = s.thrust_mg * hover if math.isfinite(s.thrust_mg) else hover
+        return stream.rates(s.rate_d_rad_s, thrust)
+
+    async with SetpointStream(v) as stream:
+        stream.use(lambda _t: stream.rates((0.0, 0.0, 0.0), hover))
+        await asyncio.sleep(PRE_STREAM_S)
+        await enter_offboard(v)
+        stream.use(flip_setpoint)  # the ACK means OFFBOARD is flying our setpoints: t = 0 of eq 14
+        log.info("streaming eq 14 w_d(t) for %.2f s", traj.duration_s)
+        await asyncio.sleep(traj.duration_s)
+        stream.use(lambda _t: stream.attitude(level, hover))
+        await asyncio.sleep(LEVEL_S)
+        await v.set_mode("AUTO.LOITER", FlightMode.LOITER)
+
+
+async def fly_flip(v: Vehicle, req: FlipRequest) -> FlipResult:
+    """The whole flow; returns once landed and disarmed. A failure in the air asks the vehicle to land."""
+    spec = req.spec()
+    min_alt = await params.get_value(v.link, "FLIP_MIN_ALT", v.timeout_s)
+    if req.altitude_m < min_alt:
+        raise Refused(f"flip: --alt {req.altitude_m:g} m is below FLIP_MIN_ALT {min_alt:g} m")
+    hover = await params.get_value(v.link, "MPC_THR_HOVER", v.timeout_s)
+    if req.stream and spec.thrust_elevation * hover > 1.0:
+        raise Refused(f"flip: {spec.thrust_elevation:g} x MPC_THR_HOVER {hover:g} exceeds full thrust")
+    if not v.armed:
+        await v.arm()
+    try:
+        await v.takeoff(req.altitude_m)
+        await wait_stable_hover(v, req.altitude_m)
+        for msg_id in (M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED):
+            await v.set_message_rate(msg_id, TELEMETRY_HZ)
+        monitor = FlipMonitor(req.axis, v.altitude_m)
+        remove = v.link.add_listener(monitor)
+        log.info("flipping: %+g turn(s) about %s, %s", req.turns, ("roll", "pitch")[req.axis],
+                 "streamed from the ground" if req.stream else "onboard")
+        try:
+            await (_streamed(v, spec, hover) if req.stream else _onboard(v, req, spec))
+        finally:
+            remove()
+        for msg_id in (M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED):
+            await v.set_message_rate(msg_id, 0)
+        await v.wait_state(lambda s: s.mode == FlightMode.LOITER, "AUTO.LOITER after the flip")
+        await asyncio.sleep(HOVER_AFTER_S)
+        await v.land()
+    except (GcsError, asyncio.CancelledError):
+        if v.armed:
+            with contextlib.suppress(GcsError):
+                log.warning("asking the vehicle to land")
+                v.timeout_s = min(v.timeout_s, 2.0)
+                await v.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, math.nan, math.nan, math.nan, math.nan, what="land")
+        raise
+    return monitor.result()

@@ -1,0 +1,159 @@
+"""One MAVLink-over-UDP link: socket, parser, encoder, peers, tlog, counters.
+
+The daemon binds an ephemeral local port, sends to the configured remote
+(127.0.0.1:<port>, PX4's habit) and answers whoever talks back: every peer
+heard in the last ``PEER_TTL_S`` gets what the link sends, so several ground
+stations can share a port. Every datagram in and out is appended to a
+``.tlog`` (pymavlink's format: 8-byte big-endian microseconds, then the raw
+frame), readable by mavlogdump.py and MAVExplorer.
+
+Parsing never raises out of ``parse``: malformed input is counted in
+``rejected`` (reported as SYS_STATUS errors_comm) and logged at a bounded rate.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import struct
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import IO, Any
+
+from pymavlink.dialects.v20 import common as mavlink
+
+log = logging.getLogger(__name__)
+
+PEER_TTL_S = 10.0
+Addr = tuple[str, int]
+
+
+class _Sink:
+    """File-like object for pymavlink's encoder: we send the bytes ourselves."""
+
+    def write(self, data: bytes) -> None:  # pragma: no cover - pymavlink only calls it when send() is used
+        pass
+
+
+class MavLink:
+    """Framing state and tlog for one link; transport is attached by ``UdpTransport``."""
+
+    def __init__(self, name: str, system_id: int, component_id: int, tlog_path: Path | None) -> None:
+        self.name = name
+        self.mav = mavlink.MAVLink(_Sink(), srcSystem=system_id, srcComponent=component_id)
+        self.mav.robust_parsing = True
+        self._parser = mavlink.MAVLink(_Sink(), srcSystem=system_id, srcComponent=component_id)
+        self._parser.robust_parsing = True
+        self.received = 0
+        self.rejected = 0
+        self.sent = 0
+        self._last_reject_log = -1e9
+        self._tlog: IO[bytes] | None = tlog_path.open("ab") if tlog_path is not None else None
+        self._tlog_dirty = False
+
+    # -- tlog -----------------------------------------------------------------
+    def _log_frame(self, data: bytes) -> None:
+        if self._tlog is not None:
+            self._tlog.write(struct.pack(">Q", int(time.time() * 1e6)) + data)
+            self._tlog_dirty = True
+
+    def flush(self) -> None:
+        if self._tlog is not None and self._tlog_dirty:
+            self._tlog.flush()
+            self._tlog_dirty = False
+
+    def close(self) -> None:
+        if self._tlog is not None:
+            self._tlog.flush()
+            self._tlog.close()
+            self._tlog = None
+
+    # -- parsing ----------------------------------------------------------------
+    def parse(self, data: bytes) -> list[Any]:
+        """All valid messages in a datagram; garbage is counted, never raised."""
+        self._log_frame(data)
+        try:
+            msgs = self._parser.parse_buffer(data) or []
+        except Exception as exc:  # pymavlink raises a zoo of types on hostile bytes
+            self.reject(f"unparseable datagram ({type(exc).__name__})")
+            self._parser = mavlink.MAVLink(_Sink(), srcSystem=self.mav.srcSystem, srcComponent=self.mav.srcComponent)
+            self._parser.robust_parsing = True
+            return []
+        good = []
+        for m in msgs:
+            if m.get_type() == "BAD_DATA":
+                self.reject("bad frame")
+            else:
+                good.append(m)
+        self.received += len(good)
+        if not msgs and data:
+            self.reject("no frame in datagram")
+        return good
+
+    def reject(self, why: str) -> None:
+        self.rejected += 1
+        now = time.monotonic()
+        if now - self._last_reject_log > 1.0:
+            self._last_reject_log = now
+            log.warning("%s link: rejected input: %s (%d so far)", self.name, why, self.rejected)
+
+    def pack(self, msg: Any) -> bytes:
+        data: bytes = msg.pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) % 256
+        return data
+
+
+class UdpTransport(asyncio.DatagramProtocol):
+    """asyncio UDP endpoint feeding a handler and fanning sends out to peers."""
+
+    def __init__(self, link: MavLink, default_remote: Addr | None,
+                 on_datagram: Callable[[bytes, Addr], None], clock: Callable[[], float] = time.monotonic) -> None:
+        self.link = link
+        self.default_remote = default_remote
+        self.peers: dict[Addr, float] = {}
+        self._on_datagram = on_datagram
+        self._clock = clock
+        self.transport: asyncio.DatagramTransport | None = None
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        self.transport = transport  # type: ignore[assignment]
+
+    def datagram_received(self, data: bytes, addr: Addr) -> None:
+        self.peers[addr] = self._clock()
+        try:
+            self._on_datagram(data, addr)
+        except Exception:  # a handler bug must not take the link (or the daemon) down
+            self.link.reject("handler error")
+            log.exception("%s link: error handling a datagram from %s", self.link.name, addr)
+
+    def error_received(self, exc: Exception) -> None:
+        # ICMP port unreachable when nobody listens yet: normal before a GCS starts.
+        log.debug("%s link: %s", self.link.name, exc)
+
+    def targets(self) -> list[Addr]:
+        now = self._clock()
+        for a in [a for a, t in self.peers.items() if now - t > PEER_TTL_S]:
+            del self.peers[a]
+        if self.peers:
+            return list(self.peers)
+        return [self.default_remote] if self.default_remote is not None else []
+
+    def send_bytes(self, data: bytes, to: Addr | None = None) -> None:
+        if self.transport is None:
+            return
+        self.link._log_frame(data)
+        for addr in ([to] if to is not None else self.targets()):
+            self.transport.sendto(data, addr)
+            self.link.sent += 1
+
+    def send(self, msg: Any, to: Addr | None = None) -> None:
+        self.send_bytes(self.link.pack(msg), to)
+
+
+async def open_udp(link: MavLink, bind: Addr, default_remote: Addr | None,
+                   on_datagram: Callable[[bytes, Addr], None]) -> UdpTransport:
+    loop = asyncio.get_running_loop()
+    _, proto = await loop.create_datagram_endpoint(
+        lambda: UdpTransport(link, default_remote, on_datagram), local_addr=bind)
+    return proto

@@ -1,0 +1,200 @@
+"""A bare ``struct`` codec for the two hot sim-link messages, byte-identical to pymavlink.
+
+HIL_SENSOR (plant -> daemon) and HIL_ACTUATOR_CONTROLS (daemon -> plant)
+cross the sim link once per control step each; pymavlink costs ~4 µs to pack
+and ~7 µs to parse one (shared/design/performance-notes.md), this ~1 µs.
+
+Wire format: MAVLink 2, unsigned, common dialect. A frame is
+
+    0xFD len incompat compat seq sysid compid msgid(3, LE) payload crc(2, LE)
+
+with the payload's fields in pymavlink's size-sorted order, trailing zero
+bytes stripped (at least one byte kept, as pymavlink and the C library do),
+and the CRC-16/MCRF4XX (X.25) over everything after the magic plus the
+message's CRC_EXTRA byte.
+
+Decoders accept exactly one complete, unsigned MAVLink 2 frame of their
+message id with a valid CRC and a payload no longer than the message's, and
+return ``None`` for anything else (signed, MAVLink 1, other ids, extension
+bytes, truncated, corrupt, trailing data): the caller then falls back to
+pymavlink's parser, which handles every other case.
+
+Pure: no I/O, no clocks, no pymavlink import (the constants below are
+pymavlink 2.4.50's common dialect; tests check them against it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import struct
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TypeVar
+
+try:  # fastcrc's Rust CRC is ~20x the table loop below; both compute the same function
+    from fastcrc.crc16 import mcrf4xx as _mcrf4xx
+except ImportError:  # pragma: no cover - the project depends on fastcrc
+    _mcrf4xx = None
+
+_T = TypeVar("_T")
+MAGIC_V2 = 0xFD
+IFLAG_SIGNED = 0x01
+HEADER_LEN = 10
+CRC_LEN = 2
+
+MSG_ID_HIL_ACTUATOR_CONTROLS = 93
+CRC_EXTRA_HIL_ACTUATOR_CONTROLS = 47
+MSG_ID_HIL_SENSOR = 107
+CRC_EXTRA_HIL_SENSOR = 108
+
+# Payloads in wire (size-sorted) order.
+_ACT = struct.Struct("<QQ16fB")  # time_usec, flags, controls[16], mode
+_SENS = struct.Struct("<QfffffffffffffIB")  # time_usec, acc, gyro, mag, abs/diff p, p_alt, temp, fields, id
+_HEADER = struct.Struct("<BBBBBBBHB")  # magic, len, incompat, compat, seq, sysid, compid, msgid lo16, hi8
+_CRC = struct.Struct("<H")
+ACT_PAYLOAD_LEN = _ACT.size  # 81
+SENS_PAYLOAD_LEN = _SENS.size  # 65
+_ACT_PAD = bytes(ACT_PAYLOAD_LEN)
+_SENS_PAD = bytes(SENS_PAYLOAD_LEN)
+_ACT_EXTRA = bytes((CRC_EXTRA_HIL_ACTUATOR_CONTROLS,))
+_SENS_EXTRA = bytes((CRC_EXTRA_HIL_SENSOR,))
+# Bytes 7..9 of a frame: the 24-bit message id.
+_ACT_ID = MSG_ID_HIL_ACTUATOR_CONTROLS.to_bytes(3, "little")
+_SENS_ID = MSG_ID_HIL_SENSOR.to_bytes(3, "little")
+
+
+def _crc_table() -> tuple[int, ...]:
+    table = []
+    for byte in range(256):
+        crc = byte
+        for _ in range(8):
+            crc = (crc >> 1) ^ 0x8408 if crc & 1 else crc >> 1
+        table.append(crc)
+    return tuple(table)
+
+
+_TABLE = _crc_table()
+
+
+def crc_mcrf4xx_table(data: bytes, crc: int = 0xFFFF) -> int:
+    """CRC-16/MCRF4XX (reflected 0x1021, init 0xFFFF, no xorout), table-driven."""
+    table = _TABLE
+    for b in data:
+        crc = (crc >> 8) ^ table[(crc ^ b) & 0xFF]
+    return crc
+
+
+def _crc_default(data: bytes, crc: int = 0xFFFF) -> int:
+    return _mcrf4xx(data, crc)  # type: ignore[misc]
+
+
+crc_mcrf4xx = _crc_default if _mcrf4xx is not None else crc_mcrf4xx_table
+
+
+@dataclass(frozen=True, slots=True)
+class HilActuatorControls:
+    seq: int
+    sysid: int
+    compid: int
+    time_usec: int
+    controls: tuple[float, ...]  # 16 normalised outputs; 0..3 = motors in PX4 quad-X order
+    mode: int  # MAV_MODE_FLAG bits; 128 = SAFETY_ARMED
+    flags: int  # bit 0 = lockstep
+
+
+@dataclass(frozen=True, slots=True)
+class HilSensor:
+    seq: int
+    sysid: int
+    compid: int
+    time_usec: int
+    acc: tuple[float, float, float]  # m/s^2 body FRD, specific force
+    gyro: tuple[float, float, float]  # rad/s body FRD
+    mag: tuple[float, float, float]  # gauss body FRD
+    abs_pressure: float  # hPa
+    diff_pressure: float  # hPa
+    pressure_alt: float  # m
+    temperature: float  # degC
+    fields_updated: int  # HIL_SENSOR_UPDATED_FLAGS
+    sensor_id: int
+
+
+def _frame(seq: int, sysid: int, compid: int, msg_id: int, extra: bytes, payload: bytes) -> bytes:
+    body = payload.rstrip(b"\x00") or b"\x00"
+    head = _HEADER.pack(MAGIC_V2, len(body), 0, 0, seq, sysid, compid, msg_id & 0xFFFF, msg_id >> 16)
+    frame = head + body
+    return frame + _CRC.pack(crc_mcrf4xx(extra, crc_mcrf4xx(frame[1:])))
+
+
+def encode_hil_sensor(seq: int, sysid: int, compid: int, time_usec: int,
+                      acc3: tuple[float, float, float] | list[float], gyro3: tuple[float, float, float] | list[float],
+                      mag3: tuple[float, float, float] | list[float], abs_pressure: float, diff_pressure: float,
+                      pressure_alt: float, temperature: float, fields_updated: int, sensor_id: int = 0) -> bytes:
+    """One HIL_SENSOR frame. Raises struct.error / OverflowError for values pymavlink cannot pack either."""
+    payload = _SENS.pack(time_usec, acc3[0], acc3[1], acc3[2], gyro3[0], gyro3[1], gyro3[2],
+                         mag3[0], mag3[1], mag3[2], abs_pressure, diff_pressure, pressure_alt, temperature,
+                         fields_updated, sensor_id)
+    return _frame(seq, sysid, compid, MSG_ID_HIL_SENSOR, _SENS_EXTRA, payload)
+
+
+def encode_hil_actuator_controls(seq: int, sysid: int, compid: int, time_usec: int,
+                                 controls16: tuple[float, ...] | list[float], mode: int, flags: int) -> bytes:
+    """One HIL_ACTUATOR_CONTROLS frame; ``controls16`` must hold exactly 16 values."""
+    if len(controls16) != 16:
+        raise ValueError(f"HIL_ACTUATOR_CONTROLS needs 16 controls, got {len(controls16)}")
+    payload = _ACT.pack(time_usec, flags, *controls16, mode)
+    return _frame(seq, sysid, compid, MSG_ID_HIL_ACTUATOR_CONTROLS, _ACT_EXTRA, payload)
+
+
+def _payload(datagram: bytes, msg_id: bytes, extra: bytes, full_len: int, pad: bytes) -> bytes | None:
+    """The zero-padded payload of ``datagram`` if it is exactly one valid frame of ``msg_id``."""
+    n = len(datagram)
+    plen = n - HEADER_LEN - CRC_LEN
+    # Not MAVLink 2, signed or unknown incompat flags, wrong length, other message: not ours.
+    if (plen < 1 or plen > full_len or datagram[0] != MAGIC_V2 or datagram[1] != plen or datagram[2] != 0
+            or datagram[7:10] != msg_id):
+        return None
+    end = n - CRC_LEN
+    if crc_mcrf4xx(datagram[1:end] + extra) != datagram[end] | (datagram[end + 1] << 8):
+        return None
+    if plen == full_len:
+        return datagram[HEADER_LEN:end]
+    return datagram[HEADER_LEN:end] + pad[plen:]
+
+
+def _fast_constructor(cls: type[_T]) -> Callable[..., _T]:
+    """A positional constructor for a frozen slots dataclass that skips ``object.__setattr__`` by name.
+
+    Same result as ``cls(*values)`` at about half the cost (0.45 vs 0.9 µs for seven
+    fields): it stores through the slots' member descriptors, in straight-line code
+    generated once here (the technique ``dataclasses`` itself uses for ``__init__``).
+    """
+    names = [f.name for f in dataclasses.fields(cls)]
+    env: dict[str, object] = {"_new": object.__new__, "_cls": cls}
+    env.update({f"_set_{n}": getattr(cls, n).__set__ for n in names})
+    body = "".join(f"\n    _set_{n}(o, {n})" for n in names)
+    exec(f"def make({', '.join(names)}):\n    o = _new(_cls){body}\n    return o", env)  # noqa: S102
+    return env["make"]  # type: ignore[return-value]
+
+
+_make_act = _fast_constructor(HilActuatorControls)
+_make_sensor = _fast_constructor(HilSensor)
+
+
+def decode_hil_actuator_controls(datagram: bytes) -> HilActuatorControls | None:
+    """HIL_ACTUATOR_CONTROLS from one complete frame, or None (use pymavlink then)."""
+    p = _payload(datagram, _ACT_ID, _ACT_EXTRA, ACT_PAYLOAD_LEN, _ACT_PAD)
+    if p is None:
+        return None
+    v = _ACT.unpack(p)
+    return _make_act(datagram[4], datagram[5], datagram[6], v[0], v[2:18], v[18], v[1])
+
+
+def decode_hil_sensor(datagram: bytes) -> HilSensor | None:
+    """HIL_SENSOR from one complete frame, or None (use pymavlink then)."""
+    p = _payload(datagram, _SENS_ID, _SENS_EXTRA, SENS_PAYLOAD_LEN, _SENS_PAD)
+    if p is None:
+        return None
+    v = _SENS.unpack(p)
+    return _make_sensor(datagram[4], datagram[5], datagram[6], v[0], v[1:4], v[4:7], v[7:10],
+                        v[10], v[11], v[12], v[13], v[14], v[15])

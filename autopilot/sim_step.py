@@ -1,0 +1,141 @@
+"""The sim link's hot path: one HIL_SENSOR in, one control step, one HIL_ACTUATOR_CONTROLS out.
+
+Runs inside the datagram callback, so nothing waits on the event loop
+between IMU-in and actuator-out (PX4 triggers its rate loop on gyro data the
+same way). The two hot messages use the bare struct codec in
+autopilot/mavlink_fast.py; anything else on the link goes through pymavlink.
+Non-finite sensor values never reach the core: the core refuses the sample
+and the last valid motor command is held for that step (zero when disarmed).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from autopilot import mavlink_fast
+from autopilot.commander import Commander
+from autopilot.core import ImuInput
+from autopilot.flight_log import FlightLog
+from autopilot.gcs_handler import COMPONENT_ID, SYSTEM_ID
+from autopilot.link import MavLink, UdpTransport
+
+if TYPE_CHECKING:
+    from autopilot.daemon import Daemon
+
+log = logging.getLogger(__name__)
+PRESSURE_ALT_BIT = 1 << 11
+ABS_PRESSURE_BIT = 1 << 9
+ARMED_FLAG = 128
+CUSTOM_MODE_FLAG = 1
+LOCKSTEP_FLAG = 1
+MAX_LATENCY_SAMPLES = 200_000
+ZERO_CONTROLS = (0.0,) * 16
+
+
+def baro_altitude_m(hs: mavlink_fast.HilSensor) -> float | None:
+    if hs.fields_updated & PRESSURE_ALT_BIT and math.isfinite(hs.pressure_alt):
+        return hs.pressure_alt
+    if hs.fields_updated & ABS_PRESSURE_BIT and math.isfinite(hs.abs_pressure) and hs.abs_pressure > 0:
+        return 44330.0 * (1.0 - (hs.abs_pressure / 1013.25) ** 0.190295)
+    return None
+
+
+class SimStepper:
+    def __init__(self, daemon: "Daemon", commander: Commander, link: MavLink, flight_log: FlightLog) -> None:
+        self.daemon = daemon
+        self.cmd = commander
+        self.link = link
+        self.flight_log = flight_log
+        self.transport: UdpTransport | None = None
+        self.peer: tuple[str, int] | None = None
+        self.steps = 0
+        self.latency_ns: list[int] = []
+        self._seq = 0
+        self._last_motors = (0.0, 0.0, 0.0, 0.0)
+        self._last_time_usec = -1
+        self._peer_seen = -1e9
+        self._last_frame: bytes | None = None
+        self.duplicates = 0
+
+    def on_datagram(self, data: bytes, addr: tuple[str, int]) -> None:
+        t0 = time.perf_counter_ns()
+        hs = mavlink_fast.decode_hil_sensor(data)
+        if hs is None:
+            self.link.parse(data)  # heartbeats, HIL_STATE_QUATERNION...: logged and counted, not used
+            return
+        if addr != self.peer:
+            # Only one plant drives the loop: a sample from anyone else is hostile or stale,
+            # unless our plant has gone silent (restarted on a new port).
+            quiet = time.monotonic() - self._peer_seen > self.cmd.cfg.sim_loss_s
+            if self.peer is not None and not quiet:
+                self.link.reject(f"HIL_SENSOR from {addr[0]}:{addr[1]}, not the plant")
+                return
+            log.info("sim peer %s:%d", addr[0], addr[1])
+            self.peer = addr
+        self._peer_seen = time.monotonic()
+        self.link._log_frame(data)
+        self.link.received += 1
+        if hs.time_usec == self._last_time_usec and self._last_frame is not None:
+            # The plant resent a sample (our answer was late or lost): answer again, don't step.
+            self.duplicates += 1
+            if self.transport is not None:
+                self.transport.send_bytes(self._last_frame, addr)
+            return
+        self._last_time_usec = hs.time_usec
+        self.step(hs, addr, t0)
+
+    def step(self, hs: mavlink_fast.HilSensor, addr: tuple[str, int], t0_ns: int = 0) -> None:
+        self.daemon.apply_params_if_changed()
+        c = self.cmd
+        imu = ImuInput(hs.gyro, hs.acc, baro_altitude_m(hs))
+        out = c.step(imu, hs.time_usec * 1e-6, time.monotonic())
+        armed = c.armed
+        if not armed:
+            motors = (0.0, 0.0, 0.0, 0.0)
+        elif out.valid:
+            motors = out.motor_cmd
+        else:
+            motors = self._last_motors
+            self.link.reject("non-finite HIL_SENSOR")
+        self._last_motors = motors
+        frame = mavlink_fast.encode_hil_actuator_controls(
+            self._seq, SYSTEM_ID, COMPONENT_ID, hs.time_usec, (*motors, *ZERO_CONTROLS[4:]),
+            CUSTOM_MODE_FLAG | (ARMED_FLAG if armed else 0), LOCKSTEP_FLAG)
+        self._seq = (self._seq + 1) & 0xFF
+        self._last_frame = frame
+        if self.transport is not None:
+            self.transport.send_bytes(frame, addr)
+        if t0_ns and len(self.latency_ns) < MAX_LATENCY_SAMPLES:
+            # IMU-in to actuator-out: the logging below happens after the answer is on the wire.
+            self.latency_ns.append(time.perf_counter_ns() - t0_ns)
+        self.steps += 1
+        ref = c.core.reference
+        est = out.estimate
+        phase = float(c.flip_phase) if c.flip_phase is not None else -1.0
+        self.flight_log.append((hs.time_usec * 1e-6, float(c.mode.custom_mode), float(armed), phase,
+                                *hs.gyro, *ref.rate_d_rad_s, *est.q, *ref.q_d, *out.zeta_hat_nm,
+                                *out.torque_cmd_nm, *out.allocation.torque_nm, *motors, est.z_m, est.vz_m_s,
+                                out.allocation.thrust_n))
+
+    def motors_off(self) -> None:
+        """Shutdown: tell the plant the motors are stopped and we are disarmed."""
+        if self.transport is None or self.peer is None:
+            return
+        frame = mavlink_fast.encode_hil_actuator_controls(self._seq, SYSTEM_ID, COMPONENT_ID, 0, ZERO_CONTROLS, 0,
+                                                          LOCKSTEP_FLAG)
+        self.transport.send_bytes(frame, self.peer)
+
+    def write_stats(self, path: Path) -> None:
+        lat = sorted(self.latency_ns)
+        stats: dict[str, Any] = {"steps": self.steps, "samples": len(lat), "duplicates": self.duplicates}
+        if lat:
+            stats.update(median_us=lat[len(lat) // 2] / 1000.0, p99_us=lat[int(len(lat) * 0.99)] / 1000.0)
+        try:
+            path.write_text(json.dumps(stats))
+        except OSError as exc:
+            log.error("could not write %s: %s", path, exc)

@@ -1,0 +1,260 @@
+"""``python -m sitl serve``: the quadrotor plant as a MAVLink peer over UDP (PX4 simulator API).
+
+Lifecycle: load the scenario -> bind 127.0.0.1:port and print
+``SITL listening on 127.0.0.1:<port>`` (the only stdout line) -> wait for the
+first well-formed MAVLink datagram, whose sender becomes the peer (the
+latest valid sender always is) -> step loop -> flush and close the truth
+log. Exit 0 at the end of ``--duration`` simulated seconds or on
+SIGINT/SIGTERM (a second signal forces exit 130).
+
+Per step the plant sends HIL_STATE_QUATERNION (ground truth, decimated to
+``--truth-hz``) then HIL_SENSOR, and HEARTBEAT at 1 Hz of wall time.
+
+Lockstep (default): exactly one physics step per HIL_ACTUATOR_CONTROLS,
+then the next HIL_SENSOR. After 100 ms without one the current HIL_SENSOR
+is sent again (new seq, same time_usec, time does not advance), so a
+restarted controller picks up. A controller answering both the original and
+a resend would double-step the plant, so after k resends of a sample, up to
+k further replies carrying that sample's time_usec are dropped as
+duplicates. ``--speed F`` > 0 sleeps before each HIL_SENSOR that would run
+ahead of F x wall time (a stall > 0.1 s re-anchors instead of racing).
+
+``--no-lockstep``: a wall-clock loop at the step rate / speed that steps
+regardless, holding the last command (motors off until the first one).
+
+Blocking socket with a timeout, not asyncio: for a strict ping-pong it is
+several times cheaper per round trip (shared/design/performance-notes.md).
+"""
+
+from __future__ import annotations
+
+import logging
+import signal
+import socket
+import time
+from dataclasses import dataclass
+from types import FrameType
+
+from autopilot.config_schema import ConfigError
+from sitl import plant
+from sitl.hil_messages import MOTORS_OFF, HilCodec, motors_from
+from sitl.sensors import ImuSample
+from sitl.served_plant import SimPlant
+from sitl.serve_config import HEARTBEAT_PERIOD_S, RESEND_AFTER_S, ServeConfig, check
+from sitl.truth_log import TruthLog
+
+log = logging.getLogger(__name__)
+_RECV_BYTES = 4096
+_MAX_LAG_S = 0.1  # paced runs re-anchor after falling this far behind
+
+
+@dataclass
+class Stats:
+    steps: int = 0
+    resends: int = 0
+    garbage: int = 0
+    duplicates_dropped: int = 0
+    non_finite_commands: int = 0
+    send_errors: int = 0
+
+
+class PlantServer:
+    def __init__(self, cfg: ServeConfig) -> None:
+        self.cfg = check(cfg)
+        self.sim = SimPlant(self.cfg)
+        self.codec = HilCodec()
+        self.stats = Stats()
+        self.stop_requested = False
+        self.peer: tuple[str, int] | None = None
+        rate = self.sim.rate_hz
+        self.truth_every = max(1, round(rate / cfg.truth_hz)) if cfg.truth_hz > 0.0 else 0
+        self._next_heartbeat = 0.0
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self.sock.bind((cfg.host, cfg.port))
+        except OSError as exc:
+            self.sock.close()
+            raise ConfigError(f"--port {cfg.port}: cannot bind {cfg.host}: {exc.strerror or exc}") from None
+        self.port = self.sock.getsockname()[1]
+
+    # -- lifecycle -------------------------------------------------------------------------------------------
+    def serve(self) -> int:
+        try:
+            truth = TruthLog(self.cfg.truth_log)
+        except OSError as exc:
+            self.sock.close()
+            raise ConfigError(f"--truth-log {self.cfg.truth_log}: {exc.strerror or exc}") from None
+        previous = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            print(f"SITL listening on {self.cfg.host}:{self.port}", flush=True)
+            sim = self.sim
+            log.info("serving %s at %g Hz for %d steps, seed %d, %s, speed %g", sim.name, sim.rate_hz,
+                     sim.n_steps, sim.seed, "lockstep" if self.cfg.lockstep else "free-running", self.cfg.speed)
+            if self._wait_for_peer():
+                if self.cfg.lockstep:
+                    self._lockstep(truth)
+                else:
+                    self._free_running(truth)
+        finally:
+            truth.close()
+            self.sock.close()
+            for s, h in previous.items():
+                signal.signal(s, h)
+            st = self.stats
+            log.info("stopped at t=%.3f s after %d steps (%s); resends %d, garbage %d, duplicates %d, "
+                     "non-finite commands %d, send errors %d", self.sim.t_s, st.steps,
+                     "signal" if self.stop_requested else "done", st.resends, st.garbage,
+                     st.duplicates_dropped, st.non_finite_commands, st.send_errors)
+        return 0
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        if self.stop_requested:
+            raise SystemExit(130)
+        self.stop_requested = True
+
+    # -- link ------------------------------------------------------------------------------------------------
+    def _send(self, data: bytes) -> None:
+        try:
+            self.sock.sendto(data, self.peer)  # type: ignore[arg-type]
+        except OSError as exc:
+            self.stats.send_errors += 1
+            log.debug("send to %s failed: %s", self.peer, exc)
+
+    def _new_peer(self, addr: tuple[str, int]) -> None:
+        was = "" if self.peer is None else f" (was {self.peer[0]}:{self.peer[1]})"
+        log.info("peer %s:%d%s", addr[0], addr[1], was)
+        self.peer = addr
+
+    def _heartbeat_if_due(self, now: float) -> None:
+        if now >= self._next_heartbeat:
+            self._next_heartbeat = now + HEARTBEAT_PERIOD_S
+            self._send(self.codec.heartbeat())
+
+    def _send_sample(self, imu: ImuSample) -> None:
+        sim = self.sim
+        if self.truth_every and sim.k % self.truth_every == 0:
+            accel = plant.specific_force_body_m_s2(sim.model, sim.state)
+            self._send(self.codec.state_quaternion(sim.time_usec, sim.state, accel))
+        self._send(self.codec.sensor(sim.time_usec, imu))
+
+    def _wait_for_peer(self) -> bool:
+        self.sock.settimeout(RESEND_AFTER_S)
+        while not self.stop_requested:
+            try:
+                data, addr = self.sock.recvfrom(_RECV_BYTES)
+            except TimeoutError:
+                continue
+            except OSError as exc:
+                log.debug("recv failed: %s", exc)
+                continue
+            if self.codec.classify(data).valid:
+                self._new_peer(addr)
+                self._heartbeat_if_due(time.monotonic())
+                return True
+            self.stats.garbage += 1
+        return False
+
+    # -- loops -----------------------------------------------------------------------------------------------
+    def _lockstep(self, truth: TruthLog) -> None:
+        sim, codec, stats, sock = self.sim, self.codec, self.stats, self.sock
+        recv, classify, clock = sock.recvfrom, codec.classify, time.monotonic
+        sock.settimeout(RESEND_AFTER_S)
+        speed = self.cfg.speed
+        wall_per_step = sim.dt_s / speed if speed > 0.0 else 0.0
+        n = sim.n_steps
+        imu = sim.sample()
+        self._send_sample(imu)
+        last_tx = t0_wall = clock()
+        resends = dup_budget = 0
+        dup_time = -1
+        while not self.stop_requested:
+            try:
+                data, addr = recv(_RECV_BYTES)
+            except TimeoutError:
+                data = None
+            except OSError as exc:
+                log.debug("recv failed: %s", exc)
+                data = None
+            now = clock()
+            if now >= self._next_heartbeat:
+                self._heartbeat_if_due(now)
+            if data is not None:
+                inc = classify(data)
+                if not inc.valid:
+                    stats.garbage += 1
+                else:
+                    if addr != self.peer:
+                        self._new_peer(addr)
+                    act = inc.actuator
+                    if act is not None:
+                        if act.time_usec == dup_time and dup_budget > 0:
+                            dup_budget -= 1
+                            stats.duplicates_dropped += 1
+                            continue
+                        motors, armed, bad = motors_from(act)
+                        if bad:
+                            stats.non_finite_commands += 1
+                        t, state = sim.t_s, sim.state
+                        truth.row(t, state, sim.advance(motors), armed)
+                        stats.steps += 1
+                        if sim.k >= n:
+                            return
+                        dup_time, dup_budget, resends = round((sim.k - 1) * sim.us_per_step), resends, 0
+                        imu = sim.sample()
+                        if wall_per_step:
+                            ahead = t0_wall + sim.k * wall_per_step - clock()
+                            if ahead > 0.0:
+                                time.sleep(ahead)
+                            elif ahead < -_MAX_LAG_S:
+                                t0_wall -= ahead
+                        self._send_sample(imu)
+                        last_tx = clock()
+                        continue
+            if now - last_tx >= RESEND_AFTER_S:
+                self._send(codec.sensor(sim.time_usec, imu))
+                stats.resends += 1
+                resends += 1
+                last_tx = now
+
+    def _free_running(self, truth: TruthLog) -> None:
+        sim, codec, stats, sock = self.sim, self.codec, self.stats, self.sock
+        clock = time.monotonic
+        speed = self.cfg.speed
+        wall_per_step = sim.dt_s / speed if speed > 0.0 else 0.0
+        motors, armed = MOTORS_OFF, False
+        deadline = clock()
+        while not self.stop_requested and sim.k < sim.n_steps:
+            self._send_sample(sim.sample())
+            deadline += wall_per_step
+            while True:  # take what arrives until this step's wall deadline; the last command wins
+                remaining = deadline - clock()
+                sock.settimeout(remaining if remaining > 0.0 else 0.0)
+                try:
+                    data, addr = sock.recvfrom(_RECV_BYTES)
+                except (TimeoutError, BlockingIOError):
+                    break
+                except OSError as exc:
+                    log.debug("recv failed: %s", exc)
+                    break
+                inc = codec.classify(data)
+                if not inc.valid:
+                    stats.garbage += 1
+                    continue
+                if addr != self.peer:
+                    self._new_peer(addr)
+                if inc.actuator is not None:
+                    motors, armed, bad = motors_from(inc.actuator)
+                    if bad:
+                        stats.non_finite_commands += 1
+            now = clock()
+            self._heartbeat_if_due(now)
+            if now - deadline > _MAX_LAG_S:
+                deadline = now
+            t, state = sim.t_s, sim.state
+            truth.row(t, state, sim.advance(motors), armed)
+            stats.steps += 1
+
+
+def run(cfg: ServeConfig) -> int:
+    """Serve until the duration elapses or a signal arrives; ConfigError for bad config."""
+    return PlantServer(cfg).serve()

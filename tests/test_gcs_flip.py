@@ -1,0 +1,143 @@
+"""`python -m autopilot.gcs flip` end to end, judged by the SITL's ground truth, not by the daemon's telemetry.
+
+Each flight is a fresh SITL (seed 1) + daemon; the GCS arms, takes off to
+5 m, flips, hovers, lands. The truth log (one row per 2 ms physics step)
+gives the rotation (sum of body rate x dt over the whole run, so the level
+recovery's correction counts), the altitude margin and the final state.
+The onboard flip runs inside the control loop, so lockstep at --speed 0
+is fine; the streamed flip is paced by the GCS's wall clock, so its SITL
+runs at --speed 1.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import harness
+
+GCS_TIMEOUT_S = 120.0
+SIM_DURATION_S = 150.0  # fixed simulated length for the byte-identity runs: the flow needs ~50 s
+FAST_RATE_RAD_S = 2.0  # |w| above this on the flip axis marks the rotation
+ELEVATION_MARGIN_S = 1.0  # the climb before the rotation belongs to the flip window
+RECOVERY_S = 2.0  # ... and so does the recovery after it
+LEVEL_FROM_S, LEVEL_TO_S = 1.0, 2.0  # after the rotation: tilt checked over this window
+MIN_ALTITUDE_M = 0.5
+LEVEL_TOLERANCE_DEG = 2.0
+LANDED_ALTITUDE_M = 0.1
+# truth columns (sitl/truth_log.py)
+T, QW, QX, QY, QZ, WX, WY, WZ, Z, ARMED = 0, 1, 2, 3, 4, 5, 6, 7, 10, 18
+
+
+@dataclass
+class Flight:
+    gcs: subprocess.CompletedProcess[str]
+    status: subprocess.CompletedProcess[str]
+    truth_path: Path
+    truth: np.ndarray
+
+
+def wait_for_sim_link(sitl: harness.Proc, timeout_s: float = harness.TIMEOUT_S) -> None:
+    deadline = time.monotonic() + timeout_s
+    while "peer" not in sitl.stderr():
+        assert time.monotonic() < deadline, f"the SITL never heard the daemon:\n{sitl.stderr()}"
+        time.sleep(0.05)
+
+
+def fly(tmp: Path, *flip_args: str, speed: float = 0.0, sim_duration_s: float | None = None) -> Flight:
+    extra = ["--duration", str(sim_duration_s)] if sim_duration_s is not None else []
+    sitl, sim_port = harness.start_sitl(tmp, seed=1, speed=speed, extra=extra)
+    procs = [sitl]
+    try:
+        gcs_port = harness.free_udp_port()
+        procs.append(harness.start_daemon(tmp, sim_port, gcs_port, harness.free_udp_port()))
+        wait_for_sim_link(sitl)
+        cmd = [sys.executable, "-m", "autopilot.gcs", "--port", str(gcs_port)]
+        gcs = subprocess.run([*cmd, "flip", *flip_args], env=harness.env(), cwd=harness.REPO, capture_output=True,
+                             text=True, timeout=GCS_TIMEOUT_S)
+        status = subprocess.run([*cmd, "status"], env=harness.env(), cwd=harness.REPO, capture_output=True,
+                                text=True, timeout=GCS_TIMEOUT_S)
+        if sim_duration_s is not None:
+            assert sitl.wait(GCS_TIMEOUT_S) == 0, sitl.stderr()
+    finally:
+        for p in reversed(procs):
+            p.stop()
+    path = tmp / "sitl_truth.csv"
+    return Flight(gcs, status, path, np.loadtxt(path, delimiter=",", skiprows=1))
+
+
+def tilt_deg(a: np.ndarray) -> np.ndarray:
+    """Angle between body z and NED down, deg."""
+    return np.degrees(np.arccos(np.clip(1.0 - 2.0 * (a[:, QX] ** 2 + a[:, QY] ** 2), -1.0, 1.0)))
+
+
+def check_flight(f: Flight, rate_col: int, expected_deg: float, tolerance_deg: float) -> None:
+    """The flow exited 0, rotated as asked, kept its altitude margin, came back level, landed, disarmed."""
+    assert f.gcs.returncode == 0, f.gcs.stderr
+    a = f.truth
+    t = a[:, T]
+    dt_s = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
+    rotation_deg = math.degrees(float(np.sum(a[:, rate_col] * dt_s)))
+    assert rotation_deg == pytest.approx(expected_deg, abs=tolerance_deg)
+    fast = np.flatnonzero(np.abs(a[:, rate_col]) > FAST_RATE_RAD_S)
+    assert fast.size, "no rotation in the truth log"
+    t_start, t_end = t[fast[0]], t[fast[-1]]
+    window = (t >= t_start - ELEVATION_MARGIN_S) & (t <= t_end + RECOVERY_S)
+    assert float(np.min(-a[window, Z])) > MIN_ALTITUDE_M
+    level = (t >= t_end + LEVEL_FROM_S) & (t <= t_end + LEVEL_TO_S)
+    assert float(np.max(tilt_deg(a[level]))) < LEVEL_TOLERANCE_DEG
+    assert -a[-1, Z] < LANDED_ALTITUDE_M and a[-1, ARMED] == 0.0
+    assert f.status.returncode == 0 and re.search(r"^armed\s+no$", f.status.stdout, re.M), f.status.stdout
+    printed = re.search(r"rotation ([+-]\d+) deg", f.gcs.stdout)
+    assert printed and float(printed.group(1)) == pytest.approx(expected_deg, abs=tolerance_deg), f.gcs.stdout
+
+
+@pytest.fixture(scope="module")
+def onboard_pitch_runs(tmp_path_factory: pytest.TempPathFactory) -> list[Flight]:
+    """Onboard double pitch flip, lockstep at --speed 0, a fixed simulated length: run lazily, cached."""
+    return []
+
+
+def onboard_pitch(runs: list[Flight], tmp_path_factory: pytest.TempPathFactory, n: int) -> list[Flight]:
+    while len(runs) < n:
+        runs.append(fly(tmp_path_factory.mktemp("onboard_pitch"), "--axis", "pitch", "--turns", "2",
+                        sim_duration_s=SIM_DURATION_S))
+    return runs[:n]
+
+
+def test_onboard_double_pitch_flip_rotates_720_deg_and_lands(onboard_pitch_runs: list[Flight],
+                                                             tmp_path_factory: pytest.TempPathFactory) -> None:
+    (f,) = onboard_pitch(onboard_pitch_runs, tmp_path_factory, 1)
+    check_flight(f, WY, 720.0, 10.0)
+    assert "FLIP: complete, level" in f.gcs.stderr
+
+
+def test_onboard_flip_with_the_same_seed_gives_byte_identical_truth_logs(
+        onboard_pitch_runs: list[Flight], tmp_path_factory: pytest.TempPathFactory) -> None:
+    a, b = onboard_pitch(onboard_pitch_runs, tmp_path_factory, 2)
+    assert a.gcs.returncode == 0 and b.gcs.returncode == 0
+    differ = np.flatnonzero(np.any(a.truth != b.truth, axis=1)) if a.truth.shape == b.truth.shape else [0]
+    first = (f"first differing row at t = {a.truth[differ[0], T]:.3f} s; armed from step "
+             f"{int(np.argmax(a.truth[:, ARMED] > 0))} vs {int(np.argmax(b.truth[:, ARMED] > 0))}"
+             if len(differ) else "")
+    assert a.truth_path.read_bytes() == b.truth_path.read_bytes(), (
+        "truth logs differ: GCS commands land at wall-clock-dependent simulated times " + first)
+
+
+def test_streamed_double_pitch_flip_rotates_720_deg_and_lands(tmp_path: Path) -> None:
+    f = fly(tmp_path, "--axis", "pitch", "--turns", "2", "--stream", speed=1.0)
+    check_flight(f, WY, 720.0, 20.0)
+    assert "Mode OFFBOARD" in f.gcs.stderr
+
+
+def test_onboard_roll_back_flip_rotates_minus_360_deg_about_x_and_lands(tmp_path: Path) -> None:
+    f = fly(tmp_path, "--axis", "roll", "--turns", "-1")
+    check_flight(f, WX, -360.0, 10.0)
