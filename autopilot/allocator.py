@@ -57,6 +57,10 @@ class Allocator:
         """
         if not (math.isfinite(thrust_n) and all(math.isfinite(t) for t in torque_nm)):
             return Allocation((0.0, 0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0), True)
+        # Far beyond any rotor's reach either way; clamping first keeps the arithmetic finite.
+        thrust_n = min(thrust_n, 1e6)
+        torque_nm = (max(-1e6, min(1e6, torque_nm[0])), max(-1e6, min(1e6, torque_nm[1])),
+                     max(-1e6, min(1e6, torque_nm[2])))
         tmax = self._tmax
         lo, hi = bounds_n if bounds_n is not None else (self._lo0, self._hi0)
         inv4a = 1.0 / (4.0 * self._a)

@@ -73,6 +73,8 @@ class CoreOutput:
 
 
 MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
+DT_MIN_S = 1e-7  # steps outside [0.1 us, 1 s] are not a control loop: refused, motors off
+DT_MAX_S = 1.0
 
 
 @dataclass
@@ -108,7 +110,7 @@ class FlightCore:
             self.altitude.reset()
 
     def step(self, imu: ImuInput, sp: Setpoint, dt_s: float) -> CoreOutput:
-        if not (dt_s > 0.0 and math.isfinite(dt_s)) or not (is_finite3(imu.gyro_rad_s) and is_finite3(imu.accel_m_s2)):
+        if not (DT_MIN_S <= dt_s <= DT_MAX_S) or not (is_finite3(imu.gyro_rad_s) and is_finite3(imu.accel_m_s2)):
             # A bad sample never reaches the estimator or the motors.
             est = Estimate(self.estimator.q, ZERO3, self.estimator.z_m, self.estimator.vz_m_s, False)
             return CoreOutput(MOTORS_OFF, ZERO3, Allocation(MOTORS_OFF, 0.0, ZERO3, True), est,

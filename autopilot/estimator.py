@@ -96,8 +96,9 @@ class Estimator:
         # dragging a still-tilted estimate to level before the vehicle is.
         self._trusted_s = self._trusted_s + dt_s if trusted else 0.0
         if trusted and a_norm > 0.0:
-            # Measured "up" (-a) vs the up the current estimate predicts, both in body.
-            up_meas = (-accel_m_s2[0] / a_norm, -accel_m_s2[1] / a_norm, -accel_m_s2[2] / a_norm)
+            # Measured up vs the up the current estimate predicts, both in body (Mahony).
+            # The specific force at rest points up (away from gravity): it is the measured "up".
+            up_meas = (accel_m_s2[0] / a_norm, accel_m_s2[1] / a_norm, accel_m_s2[2] / a_norm)
             up_pred = q_rotate_inv(self.q, (0.0, 0.0, -1.0))
             c = cross(up_meas, up_pred)
             k = g.accel_gain_1_s * min(1.0, self._trusted_s / g.accel_fade_in_s) if g.accel_fade_in_s > 0 \

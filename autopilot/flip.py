@@ -49,6 +49,14 @@ class FlipSpec:
         for name in ("rate_max_rad_s", "ramp_up_s", "ramp_down_s"):
             if not (getattr(self, name) > 0.0 and math.isfinite(getattr(self, name))):
                 raise ValueError(f"flip {name} must be positive and finite")
+        for name in ("elevation_s", "hover_s"):
+            if not (getattr(self, name) >= 0.0 and math.isfinite(getattr(self, name))):
+                raise ValueError(f"flip {name} must be >= 0 and finite")
+        if self.top_s is not None and not (self.top_s >= 0.0 and math.isfinite(self.top_s)):
+            raise ValueError("flip top_s must be >= 0 and finite")
+        for name in ("thrust_elevation", "thrust_flip"):
+            if not (0.0 <= getattr(self, name) <= 5.0):
+                raise ValueError(f"flip {name} must be in [0, 5] m g")
         if not (math.isfinite(self.turns) and self.turns != 0.0 and abs(self.turns) <= 10.0):
             raise ValueError(f"flip turns must be non-zero and at most 10, got {self.turns}")
         if self.hold_s < 0.0:

@@ -144,6 +144,8 @@ def xi_times(q: Quat, w_body: Vec3) -> Quat:
 def q_exp(rotvec: Vec3) -> Quat:
     """Unit quaternion of the rotation vector ``rotvec`` (axis * angle, rad)."""
     angle = norm(rotvec)
+    if not angle < 1e6:  # inf/NaN (or absurd) input: no rotation rather than an exception
+        return QUAT_IDENTITY
     if angle < 1e-9:
         # Second-order series keeps exact-integration accuracy for tiny steps.
         h = 0.5

@@ -118,7 +118,8 @@ class MotorModel:
         a = self._alpha
         new = tuple(mi + a * (ci - mi) for mi, ci in zip(m, cmd))
         self._speed = new  # type: ignore[assignment]
-        thrusts = self._thrusts(m, new)  # type: ignore[arg-type]
+        # Instant rotors jump to the command, lagging ones move through the interval.
+        thrusts = self._thrusts(new, new) if self.cfg.tau_s <= 0.0 else self._thrusts(m, new)  # type: ignore[arg-type]
         # The motor torque that spins a rotor up reacts on the body, along its
         # drag torque's sign: J_r dOmega/dt, the plant's largest yaw transient.
         # Instant rotors (tau = 0) are an idealisation without it, as in the plant.

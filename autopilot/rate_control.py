@@ -106,6 +106,8 @@ class PidRateController:
         self._saturated = [False, False, False]
 
     def update(self, inp: RateInput, dt_s: float) -> Vec3:
+        if not dt_s > 0.0:
+            return self._last_cmd  # no time passed: nothing to integrate or differentiate
         g = self.gains
         rate = inp.rate_rad_s
         prev = self._prev_rate if self._prev_rate is not None else rate

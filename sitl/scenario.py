@@ -131,5 +131,8 @@ def load_scenario(path: str | Path) -> Scenario:
                                                                for j in model.inertia_kg_m2))
     ctrl = load_controller_config(_resolve(base, sf.controller_config, "controller_config", path))
     if sf.maneuver.kind == "flip":
-        sf.maneuver.flip_spec()  # validates the trajectory now, not mid-run
+        try:
+            sf.maneuver.flip_spec()  # validates the trajectory now, not mid-run
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
     return Scenario(path, sf, vehicle, model, ctrl)

@@ -134,7 +134,6 @@ def test_allocator_commands_are_in_unit_range_for_non_finite_requests(thrust, to
         assert all(math.isfinite(t) for t in alloc.torque_nm)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: allocator.py:87/99 yaw share overflows to inf, 0 * inf = NaN commands")
 @pytest.mark.parametrize("thrust, torque", [(10.0, (0.0, 0.0, 2e307)), (1.0, (1e308, -1e308, 0.0))])
 def test_allocator_commands_are_in_unit_range_for_extreme_finite_requests(thrust, torque):
     assert commands_ok(ALLOCATOR.allocate(thrust, torque).motor_cmd)
@@ -185,16 +184,12 @@ def test_core_step_rejects_a_bad_sample_then_flies_the_next_good_one():
     assert good.valid is True and commands_ok(good.motor_cmd) and min(good.motor_cmd) > 0.0
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError,
-                   reason="bug: frames.py:146-152 q_exp norm overflows to inf for finite huge rotvec, sin(inf) raises")
 @pytest.mark.parametrize("gyro, dt", [((1e200, 0.0, 0.0), DT_S), ((1.0, 0.0, 0.0), 1e300)])
 def test_core_step_never_raises_for_float64_extremes(gyro, dt):
     out = build_core("pid", VEHICLE, ControllerConfig()).step(ImuInput(gyro, LEVEL_ACCEL), Setpoint(), dt)
     assert commands_ok(out.motor_cmd)
 
 
-@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError,
-                   reason="bug: eso.py:59-71 order-3 gains: 0.5 dt^2 underflows, singular matrix")
 def test_core_step_never_raises_for_a_subnormal_dt():
     out = build_core("adrc", VEHICLE, ControllerConfig()).step(ImuInput((0.0, 0.0, 0.0), LEVEL_ACCEL), Setpoint(),
                                                                   1e-200)

@@ -46,9 +46,6 @@ def test_level_accel_at_rest_keeps_a_level_estimate_level():
     assert tilt_rad(est.q) < ANGLE_TOL_RAD
 
 
-@pytest.mark.xfail(strict=True, reason="bug: estimator.py:100 up_meas = -a/|a| is body DOWN (specific force at rest "
-                                       "points up), so the correction drives the estimate away from level: "
-                                       "a 2 deg error on a still vehicle grows to 180 deg in ~40 s")
 def test_level_accel_at_rest_pulls_a_tilted_estimate_back_to_level():
     est = Estimator()  # default gains: 0.2 1/s after a 1 s fade-in
     est.reset_attitude(q_from_euler(math.radians(10.0), 0.0, 0.3))

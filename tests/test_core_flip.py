@@ -121,8 +121,6 @@ def test_invalid_flip_specs_raise_value_error(kwargs):
         FlipSpec(**kwargs)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: flip.py:46-57 __post_init__ checks neither top_s for NaN nor "
-                                       "elevation_s / hover_s at all; a NaN top_s makes every sample DONE")
 @pytest.mark.parametrize("kwargs", [{"top_s": math.nan}, {"elevation_s": -1.0}, {"hover_s": math.nan}])
 def test_unvalidated_flip_timings_raise_value_error(kwargs):
     with pytest.raises(ValueError):

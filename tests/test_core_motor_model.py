@@ -21,8 +21,6 @@ def thrust_of(u: float) -> float:
     return T_MAX_N * u * u
 
 
-@pytest.mark.xfail(strict=True, reason="bug: motor_model.py:121 instant rotors (tau_s=0) get the mean of a linear "
-                                       "ramp from the previous speed, but they jump to the command at once")
 def test_instant_rotors_deliver_the_commanded_thrust_over_the_whole_interval():
     model = MotorModel(MotorModelConfig(tau_s=0.0), T_MAX_N)
     model.reset(HOVER)

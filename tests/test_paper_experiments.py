@@ -113,8 +113,6 @@ def test_committed_criteria_agree_with_the_issue_limits(name):
     assert (c.attitude_error_deg_end, c.attitude_error_deg_settled) == (limits["end"], limits["settled"])
 
 
-@pytest.mark.xfail(strict=True, reason="bug: motor_model.py:121 with instant rotors the ESO is told a ramped "
-                                       "thrust, and reads half of every torque step as disturbance (0.4 N m)")
 def test_disturbance_free_flip_gives_no_phantom_disturbance_estimate():
     rec = flown("double_flip_no_lag").record
     assert np.max(np.abs(rec[:, COL["zy"]])) < 1e-4  # the plant really has (almost) none
@@ -206,12 +204,7 @@ BAD_SCENARIOS = {  # case: (file text, what the message must say after the file 
         "name: bad\n" + FILES + "maneuver: {kind: flip, turns: 0.1, ramp_up_s: 0.5, ramp_down_s: 0.5}\n",
         "maneuver: "),
 }
-UNNAMED_FILE = pytest.mark.xfail(strict=True, reason="bug: sitl/scenario.py:134 the ConfigError of flip_spec() "
-                                                    "is raised without the scenario path")
-
-
-@pytest.mark.parametrize("case", [pytest.param(c, marks=UNNAMED_FILE) if c == "flip_shorter_than_its_ramps" else c
-                                  for c in sorted(BAD_SCENARIOS)])
+@pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
 def test_cli_rejects_a_bad_scenario_with_exit_2_naming_file_and_key(tmp_path, case):
     text, message = BAD_SCENARIOS[case]
     path = tmp_path / "scenario.yaml"

@@ -39,6 +39,7 @@ MAV_CMD_FLIP = M.MAV_CMD_USER_1
 LEVEL_S = 1.0  # level attitude setpoint after the streamed rotation
 HOVER_AFTER_S = 2.0
 TELEMETRY_HZ = 200.0  # ATTITUDE_QUATERNION / LOCAL_POSITION_NED while flipping
+ALIAS_WARN_RAD = math.radians(120.0)
 STABLE_SAMPLES = 10  # consecutive LOCAL_POSITION_NED samples of steady, level hover before flipping
 STABLE_CLIMB_M_S = 0.2
 STABLE_TILT_RAD = math.radians(3.0)
@@ -77,6 +78,7 @@ class FlipMonitor:
         self.min_altitude_m = start_altitude_m
         self.rotation_rad = 0.0
         self.samples = 0
+        self.max_step_rad = 0.0  # largest rotation between two samples: near pi, the sum may have aliased
         self._q: Quat | None = None
 
     def __call__(self, m: Any) -> None:
@@ -92,11 +94,16 @@ class FlipMonitor:
                 v = dq[1:]
                 s = math.sqrt(sum(x * x for x in v))
                 if s > 1e-12:
-                    self.rotation_rad += 2.0 * math.atan2(s, dq[0]) * v[self.axis] / s
+                    angle = 2.0 * math.atan2(s, dq[0])
+                    self.rotation_rad += angle * v[self.axis] / s
+                    self.max_step_rad = max(self.max_step_rad, angle)
             self._q = q
             self.samples += 1
 
     def result(self) -> FlipResult:
+        if self.max_step_rad > ALIAS_WARN_RAD:
+            log.warning("attitude samples up to %.0f deg apart: the rotation estimate may be off by turns",
+                        math.degrees(self.max_step_rad))
         return FlipResult(math.degrees(self.rotation_rad), max(0.0, self.start_altitude_m - self.min_altitude_m),
                           self.samples)
 

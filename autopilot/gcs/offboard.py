@@ -16,6 +16,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.frames import Quat
+from autopilot.gcs.errors import Refused
 from autopilot.gcs.vehicle import Vehicle, set_mode_params
 from autopilot.px4_modes import FlightMode
 
@@ -76,7 +77,9 @@ async def enter_offboard(v: Vehicle) -> float:
 
 
 async def fly_rates(v: Vehicle, rates_rad_s: tuple[float, float, float], thrust: float, duration_s: float) -> None:
-    """Body rates for ``duration_s`` (from the OFFBOARD ACK), then AUTO.LOITER."""
+    """Body rates for ``duration_s`` (from the OFFBOARD ACK), then AUTO.LOITER. The vehicle must be armed."""
+    if not v.armed:
+        raise Refused("rates: the vehicle is not armed (arm it first)")
     loop = asyncio.get_running_loop()
     async with SetpointStream(v) as stream:
         stream.use(lambda _t: stream.rates(rates_rad_s, thrust))
