@@ -49,7 +49,8 @@ class Allocator:
         return self._tmax
 
     def allocate(self, thrust_n: float, torque_nm: Vec3,
-                 bounds_n: tuple[tuple[float, ...], tuple[float, ...]] | None = None) -> Allocation:
+                 bounds_n: tuple[tuple[float, ...], tuple[float, ...]] | None = None,
+                 airmode: bool = True) -> Allocation:
         """Rotor targets for a collective (N) and torque (N m) within per-rotor thrust bounds.
 
         ``bounds_n`` = (lo, hi) per rotor, what the rotors can reach over the
@@ -83,6 +84,15 @@ class Allocator:
         c = 0.25 * max(thrust_n, 0.0)
         c_lo = max(lo[i] - rp[i] for i in range(4))
         c_hi = min(hi[i] - rp[i] for i in range(4))
+        if c < c_lo and not airmode:
+            # On or near the ground, raising the collective for torque lifts the vehicle
+            # off again (a touchdown's jolt asks for a lot of torque): shrink the torque.
+            k = 1.0
+            for i in range(4):
+                if c + rp[i] < lo[i] and rp[i] < 0.0:
+                    k = min(k, max(0.0, (c - lo[i]) / -rp[i]))
+            rp = [r * k for r in rp]
+            c_lo, saturated = c, True
         if c < c_lo:
             c, saturated = c_lo, True
         elif c > c_hi:

@@ -64,7 +64,8 @@ class CmdResult:
 ACCEPTED = CmdResult(Result.ACCEPTED)
 FORCE_MAGIC = 21196  # PX4: COMPONENT_ARM_DISARM param2 that forces (dis)arming
 FLIP_QUEUE_HOLD_S = 1.0  # settled hover before a queued flip starts (sensor time)
-LAND_AFTER_FLIP_S = 2.0  # hover after a flip before landing, when asked to land
+LAND_AFTER_FLIP_S = 2.0
+AIRMODE_OFF_ALT_M = 0.5  # landing: below this the collective is never raised for torque  # hover after a flip before landing, when asked to land
 
 
 class LandedState(enum.IntEnum):
@@ -109,6 +110,7 @@ class Commander:
         self._landed_s = 0.0
         self._mode_t_s = 0.0
         self._takeoff_z = 0.0
+        self._takeoff_from_param = False  # _takeoff_z from MIS_TAKEOFF_ALT: refresh it at the next step
         self._obl_hold_until: float | None = None
         self.last_output: CoreOutput | None = None
 
@@ -148,14 +150,15 @@ class Commander:
             return LandedState.LANDING
         return LandedState.IN_AIR
 
-    def _imu_fresh(self, wall_t: float) -> bool:
+    def imu_fresh(self, wall_t: float) -> bool:
         return self._last_imu_wall is not None and wall_t - self._last_imu_wall <= self.cfg.arm_imu_age_s
 
     def offboard_stream_ok(self, wall_t: float) -> bool:
-        """PX4's rule: a setpoint stream faster than 2 Hz, the last one within COM_OF_LOSS_T."""
+        """PX4's check (OffboardChecks): the last setpoint arrived within COM_OF_LOSS_T. MAVSDK sends one
+        setpoint, then asks for OFFBOARD while it streams the rest at 20 Hz: that must be accepted."""
         recent = [t for t in self._offboard_times if wall_t - t <= 1.0]
         self._offboard_times = recent
-        return len(recent) > 2 and wall_t - recent[-1] <= self.cfg.offboard_loss_s
+        return bool(recent) and wall_t - recent[-1] <= self.cfg.offboard_loss_s
 
     def _enter(self, mode: FlightMode, why: str = "") -> None:
         if self._flip is not None:
@@ -169,6 +172,7 @@ class Commander:
         if mode == FlightMode.TAKEOFF:
             # DO_SET_MODE AUTO.TAKEOFF climbs MIS_TAKEOFF_ALT above home; takeoff() may override.
             self._takeoff_z = self._home_z - self.cfg.takeoff_alt_m
+            self._takeoff_from_param = True
         if prev != mode:
             self._event(Severity.INFO, f"Mode {mode.px4_name}{' (' + why + ')' if why else ''}")
 
@@ -178,21 +182,29 @@ class Commander:
         self._event(severity, text)
 
     # ----- commands ----------------------------------------------------------------
+    def arming_refusal(self, wall_t: float) -> str:
+        """Why arming would be refused now ("" = the pre-arm checks pass; SYS_STATUS reports it)."""
+        if not self.imu_fresh(wall_t):
+            return "Arming denied: no fresh IMU data"
+        tilt = tilt_rad(self.core.estimator.q)
+        if tilt > self.cfg.arm_tilt_max_rad:
+            return f"Arming denied: tilted {math.degrees(tilt):.0f} deg"
+        if self.failsafe:
+            return f"Arming denied: failsafe ({self.failsafe})"
+        if self.mode == FlightMode.OFFBOARD and not self.offboard_stream_ok(wall_t):
+            return "Arming denied: no offboard setpoints"
+        return ""
+
     def arm(self, wall_t: float, force: bool = False) -> CmdResult:
         if self.armed:
             return ACCEPTED
-        if not force:
-            if not self._imu_fresh(wall_t):
-                return CmdResult(Result.DENIED, "Arming denied: no fresh IMU data")
-            tilt = tilt_rad(self.core.estimator.q)
-            if tilt > self.cfg.arm_tilt_max_rad:
-                return CmdResult(Result.DENIED, f"Arming denied: tilted {math.degrees(tilt):.0f} deg")
-            if self.failsafe:
-                return CmdResult(Result.DENIED, f"Arming denied: failsafe ({self.failsafe})")
-            if self.mode == FlightMode.OFFBOARD and not self.offboard_stream_ok(wall_t):
-                return CmdResult(Result.DENIED, "Arming denied: no offboard setpoints")
+        refusal = "" if force else self.arming_refusal(wall_t)
+        if refusal:
+            return CmdResult(Result.DENIED, refusal)
         self.armed = True
         self.failsafe = ""
+        if self.landed:
+            self.core.estimator.reset_vertical_to_baro()  # at rest: the flight starts from a clean state
         self._home_z = self.core.estimator.z_m
         self.core.reanchor(reset_controller=True)
         self.core.reset_motors((0.0, 0.0, 0.0, 0.0))
@@ -217,7 +229,7 @@ class Commander:
 
     def set_mode(self, mode: FlightMode, wall_t: float) -> CmdResult:
         if mode == FlightMode.OFFBOARD and not self.offboard_stream_ok(wall_t):
-            return CmdResult(Result.DENIED, "Offboard denied: no setpoint stream (>2 Hz)")
+            return CmdResult(Result.DENIED, "Offboard denied: no setpoint stream")
         if mode == FlightMode.TAKEOFF and not self.armed:
             return CmdResult(Result.DENIED, "Takeoff denied: not armed")
         if self.failsafe and self.armed:
@@ -231,12 +243,14 @@ class Commander:
     def takeoff(self, altitude_m: float) -> CmdResult:
         if not self.armed:
             return CmdResult(Result.DENIED, "Takeoff denied: not armed")
-        if not (math.isfinite(altitude_m)):
-            altitude_m = self.cfg.takeoff_alt_m
+        if not math.isfinite(altitude_m):  # MAVSDK sends NaN: MIS_TAKEOFF_ALT, which set_takeoff_altitude wrote
+            self._enter(FlightMode.TAKEOFF)  # resolved at the next step, once that PARAM_SET is applied
+            return ACCEPTED
         if not 0.5 <= altitude_m <= 100.0:
             return CmdResult(Result.DENIED, f"Takeoff denied: altitude {altitude_m:.1f} m not in 0.5..100")
         self._enter(FlightMode.TAKEOFF)
         self._takeoff_z = self._home_z - altitude_m
+        self._takeoff_from_param = False
         return ACCEPTED
 
     def land(self) -> CmdResult:
@@ -392,6 +406,9 @@ class Commander:
             if self._land_at_s is not None and self.mode == FlightMode.LOITER and self._mode_t_s >= self._land_at_s:
                 self._land_at_s = None
                 self._enter(FlightMode.LAND, "after flip")
+        if self._takeoff_from_param:
+            self._takeoff_from_param = False
+            self._takeoff_z = self._home_z - cfg.takeoff_alt_m
         sp = self._sp
         self._setpoint(sp, dt, wall_t_s)
         out = self.core.step(imu, sp, dt)
@@ -416,6 +433,7 @@ class Commander:
             sp.motors_on = False
             return
         sp.motors_on = True
+        sp.airmode = not self.landed and not (self.mode == FlightMode.LAND and self.altitude_m < AIRMODE_OFF_ALT_M)
         level = modes.level_quat(est.q)
         if self._flip is not None:
             phase = self._flip.setpoint(sp)

@@ -45,6 +45,7 @@ class Setpoint:
     z_sp_m: float = 0.0
     vz_sp_m_s: float = 0.0
     motors_on: bool = True
+    airmode: bool = True  # may raise the collective to fit torque (off near the ground)
 
 
 @dataclass(frozen=True, slots=True)
@@ -140,10 +141,12 @@ class FlightCore:
             a = self.motors.lag_alpha(dt_s)
             self._yaw_nm += a * (torque[2] - self._yaw_nm)
             alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm),
-                                            self.motors.reachable_thrust_n(dt_s))
+                                            self.motors.reachable_thrust_n(dt_s, lead=sp.airmode), sp.airmode)
         else:
             alloc = Allocation(MOTORS_OFF, 0.0, ZERO3, False)
-        cmd, thrusts, yaw_react_nm = self.motors.command(alloc.motor_cmd, dt_s)
+        # No lead near the ground (airmode off): from stopped rotors a one-step lead
+        # would kick full throttle at arming.
+        cmd, thrusts, yaw_react_nm = self.motors.command(alloc.motor_cmd, dt_s, lead=sp.airmode)
         acting = self.allocator.torque_of(thrusts)
         self.controller.push_delivered(alloc.torque_nm, (acting[0], acting[1], acting[2] + yaw_react_nm))
         return CoreOutput(cmd, torque, alloc, est, ref.q_d, ref.rate_d_rad_s,

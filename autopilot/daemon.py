@@ -36,6 +36,8 @@ from autopilot.vehicle import Vehicle
 log = logging.getLogger(__name__)
 M = mavlink
 TICK_S = 0.005
+STATE_COMMANDS = frozenset({M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_NAV_TAKEOFF,
+                            M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_LOITER_UNLIM})
 FLUSH_S = 1.0
 
 
@@ -117,11 +119,18 @@ class Daemon:
         tr = self.transports[name]
         for msg in link.parse(data):
             replies = self.handler.handle(msg, self.schedules[name])
+            state_changed = False
             for reply, to in replies:
                 if reply.get_type() == "COMMAND_ACK" or to is not None:
                     tr.send(reply, to or addr)
+                    state_changed |= (reply.get_type() == "COMMAND_ACK" and reply.result == M.MAV_RESULT_ACCEPTED
+                                      and reply.command in STATE_COMMANDS)
                 else:
                     self.broadcast(reply)
+            if state_changed:
+                # Tools read mode and armed state from the heartbeat; waiting up to a
+                # second for the next one makes MAVSDK drop offboard and scripts lag.
+                self.broadcast(self.telemetry.heartbeat())
 
     # -- tasks ------------------------------------------------------------------
     async def _tick(self) -> None:

@@ -42,7 +42,7 @@ class Estimate:
 
 class Estimator:
     __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
-                 "_trusted_s")
+                 "_trusted_s", "_last_baro_m")
 
     def __init__(self, gains: EstimatorGains = EstimatorGains()) -> None:
         self.gains = gains
@@ -54,6 +54,7 @@ class Estimator:
         self._z_initialised = False
         self.accel_trusted = False
         self._trusted_s = 0.0
+        self._last_baro_m: float | None = None
 
     @property
     def last_gyro_rad_s(self) -> Vec3:
@@ -62,6 +63,14 @@ class Estimator:
     def reset_attitude(self, q: Quat) -> None:
         self.q = q
         self._initialised = True
+
+    def reset_vertical_to_baro(self) -> bool:
+        """Restart the vertical channel at the last barometric altitude, at rest (arming on the
+        ground: float32 sensor rounding leaves a slowly converging residue otherwise)."""
+        if self._last_baro_m is None:
+            return False
+        self.reset_vertical(-self._last_baro_m, 0.0)
+        return True
 
     def reset_vertical(self, z_m: float, vz_m_s: float = 0.0) -> None:
         self.z_m = z_m
@@ -110,8 +119,10 @@ class Estimator:
 
     def _update_vertical(self, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float) -> None:
         g = self.gains
-        if baro_alt_m is not None and math.isfinite(baro_alt_m) and not self._z_initialised:
-            self.reset_vertical(-baro_alt_m)
+        if baro_alt_m is not None and math.isfinite(baro_alt_m):
+            self._last_baro_m = baro_alt_m
+            if not self._z_initialised:
+                self.reset_vertical(-baro_alt_m)
         az_ned = q_rotate(self.q, accel_m_s2)[2] + g.gravity_m_s2
         self.z_m += self.vz_m_s * dt_s + 0.5 * az_ned * dt_s * dt_s
         self.vz_m_s += az_ned * dt_s

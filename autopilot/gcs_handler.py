@@ -25,7 +25,8 @@ from autopilot.frames import q_norm, q_normalize
 from autopilot.modes import OffboardKind, OffboardSetpoint, Sticks
 from autopilot.param_service import ParamService
 from autopilot.px4_modes import FlightMode, mode_from_set_mode_params
-from autopilot.telemetry import Schedule, TelemetryBuilder, autopilot_version, home_position, protocol_version
+from autopilot.telemetry import (PROTOCOL_VERSION_ID, Schedule, TelemetryBuilder, autopilot_version, home_position,
+                                 protocol_version)
 
 M = mavlink
 log = logging.getLogger(__name__)
@@ -111,6 +112,7 @@ class GcsHandler:
         else:
             p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
         extra: list[Reply] = []
+        state_before = (self.cmd.armed, self.cmd.mode)
         try:
             res = self._dispatch(cmd_id, p, schedule, wall, extra)
         except Exception:  # a bug in one command must not kill the link; the sender still gets an answer
@@ -119,6 +121,11 @@ class GcsHandler:
         ack = M.MAVLink_command_ack_message(cmd_id, int(res.result), 0, 0, msg.get_srcSystem(),
                                             msg.get_srcComponent())
         out: list[Reply] = [(ack, None)]
+        if (self.cmd.armed, self.cmd.mode) != state_before:
+            # The new state in a HEARTBEAT just ahead of the ACK, not up to a second later at the 1 Hz
+            # beat: clients read it on the ACK (MAVSDK's telemetry.armed() right after action.arm(), and
+            # its offboard plugin stops streaming setpoints if the mode still is not OFFBOARD).
+            out.insert(0, (self.telemetry.heartbeat(), None))
         if not res.ok:
             self.counters.commands_refused += 1
             text = res.reason or f"Command {cmd_id} refused"
@@ -185,7 +192,7 @@ class GcsHandler:
     def _one_shot(self, msg_id: int, wall: float) -> Any:
         if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             return autopilot_version()
-        if msg_id == M.MAVLINK_MSG_ID_PROTOCOL_VERSION:
+        if msg_id == PROTOCOL_VERSION_ID:
             return protocol_version()
         return self.telemetry.build(msg_id, wall)
 

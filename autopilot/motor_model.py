@@ -86,7 +86,7 @@ class MotorModel:
             self._retune(dt_s)
         return self._alpha if self._lead_gain != 1.0 else 1.0
 
-    def reachable_thrust_n(self, dt_s: float) -> tuple[Quad, Quad]:
+    def reachable_thrust_n(self, dt_s: float, lead: bool = True) -> tuple[Quad, Quad]:
         """Per-rotor thrust range the rotors can reach by the end of the next interval.
 
         With lead compensation the allocator plans within it, so torque is
@@ -97,20 +97,20 @@ class MotorModel:
         t = self._thrust_max_n
         # Only a one-step (deadbeat) lead lands exactly where the allocator plans;
         # a partial lead or none gets the static limits.
-        if self._lead_gain == 1.0 or self.cfg.lead_tau_s != 0.0:
+        if self._lead_gain == 1.0 or self.cfg.lead_tau_s != 0.0 or not lead:
             return (0.0, 0.0, 0.0, 0.0), (t, t, t, t)
         a = self._alpha
         lo = tuple(t * (m * (1.0 - a)) ** 2 for m in self._speed)
         hi = tuple(t * (m + a * (1.0 - m)) ** 2 for m in self._speed)
         return lo, hi  # type: ignore[return-value]
 
-    def command(self, target_frac: Quad, dt_s: float) -> tuple[Quad, Quad, float]:
+    def command(self, target_frac: Quad, dt_s: float, lead: bool = True) -> tuple[Quad, Quad, float]:
         """Motor command to send, and over the interval the rotors act next: their mean
         thrusts (N) and the yaw reaction torque of their acceleration (N m, body z)."""
         if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
         m = self._speed
-        g = self._lead_gain
+        g = self._lead_gain if lead else 1.0
         if g != 1.0:
             cmd = tuple(min(1.0, max(0.0, mi + g * (ti - mi))) for mi, ti in zip(m, target_frac))
         else:

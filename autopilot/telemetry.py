@@ -9,6 +9,7 @@ wall clock whatever the simulation speed.
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -137,9 +138,16 @@ class TelemetryBuilder:
         if msg_id == M.MAVLINK_MSG_ID_SYS_STATUS:
             rejected, received = self._rejected()
             drop = int(10000 * rejected / max(1, rejected + received))
-            health = SENSORS if not c.failsafe.startswith("IMU") else SENSORS & ~(
+            # Gyro/accel healthy only while samples are fresh (what arming checks), so a
+            # GCS can wait for "armable" instead of trying (MAVSDK health.is_armable).
+            imu_ok = c.imu_fresh(wall_s) and not c.failsafe.startswith("IMU")
+            health = SENSORS if imu_ok else SENSORS & ~(
                 M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL)
-            return M.MAVLink_sys_status_message(SENSORS, SENSORS, health, 0, 16000, -1, -1, drop,
+            # PX4's PREARM_CHECK bit: the arming checks pass (MAVSDK's health.is_armable, QGC's "Ready").
+            if c.armed or not c.arming_refusal(wall_s):
+                health |= M.MAV_SYS_STATUS_PREARM_CHECK
+            present = SENSORS | M.MAV_SYS_STATUS_PREARM_CHECK
+            return M.MAVLink_sys_status_message(present, present, health, 0, 16000, -1, -1, drop,
                                                 min(rejected, 65535), 0, 0, 0, 0)
         if msg_id == M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS:
             m = list(out.motor_cmd) if out is not None else [0.0] * 4
@@ -165,5 +173,45 @@ def autopilot_version() -> M.MAVLink_autopilot_version_message:
     return M.MAVLink_autopilot_version_message(caps, version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1)
 
 
-def protocol_version() -> M.MAVLink_protocol_version_message:
-    return M.MAVLink_protocol_version_message(200, 100, 200, [0] * 8, [0] * 8)
+PROTOCOL_VERSION_ID = 300
+
+
+class ProtocolVersionMessage(M.MAVLink_message):  # type: ignore[misc]
+    """PROTOCOL_VERSION (#300), framed here: MAVLink deprecated it (2025-11) and pymavlink's common
+    dialect no longer has it, but QGroundControl still asks a PX4 vehicle for it and falls back to
+    MAVLink 1 when refused. Fields and CRC extra (217) as the message definition."""
+
+    id = PROTOCOL_VERSION_ID
+    msgname = "PROTOCOL_VERSION"
+    fieldnames = ["version", "min_version", "max_version", "spec_version_hash", "library_version_hash"]
+    ordered_fieldnames = fieldnames
+    fieldtypes = ["uint16_t", "uint16_t", "uint16_t", "uint8_t", "uint8_t"]
+    fielddisplays_by_name: dict[str, str] = {}
+    fieldenums_by_name: dict[str, str] = {}
+    fieldunits_by_name: dict[str, str] = {}
+    native_format = bytearray(b"<HHHBB")
+    orders = [0, 1, 2, 3, 4]
+    lengths = [1, 1, 1, 8, 8]
+    array_lengths = [0, 0, 0, 8, 8]
+    crc_extra = 217
+    unpacker = struct.Struct("<HHH8B8B")
+    instance_field = None
+    instance_offset = -1
+
+    def __init__(self, version: int, min_version: int, max_version: int, spec_version_hash: list[int],
+                 library_version_hash: list[int]) -> None:
+        M.MAVLink_message.__init__(self, self.id, self.msgname)
+        self._fieldnames = self.fieldnames
+        self._instance_field = None
+        self._instance_offset = -1
+        self.version, self.min_version, self.max_version = version, min_version, max_version
+        self.spec_version_hash, self.library_version_hash = list(spec_version_hash), list(library_version_hash)
+
+    def pack(self, mav: M.MAVLink, force_mavlink1: bool = False) -> bytes:
+        payload = self.unpacker.pack(self.version, self.min_version, self.max_version, *self.spec_version_hash,
+                                     *self.library_version_hash)
+        return bytes(self._pack(mav, self.crc_extra, payload, force_mavlink1=force_mavlink1))
+
+
+def protocol_version() -> ProtocolVersionMessage:
+    return ProtocolVersionMessage(200, 100, 200, [0] * 8, [0] * 8)

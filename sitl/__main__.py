@@ -1,4 +1,4 @@
-"""``python -m sitl``: the plant's command line (offline closed loop, demo; serve comes with the bridge)."""
+"""``python -m sitl``: the plant's command line (serve, offline closed loop, demo, evaluation)."""
 
 from __future__ import annotations
 

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from autopilot.config_schema import ConfigError
-from sitl import serve_config
+from sitl import campaign_cli, evaluate, serve_config
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = REPO / "config" / "scenarios" / "paper_double_flip.yaml"
@@ -95,10 +95,18 @@ def build_parser() -> argparse.ArgumentParser:
     off.set_defaults(func=cmd_offline)
     demo = sub.add_parser("demo", help="fly the paper's double flip and print the result table")
     demo.add_argument("--out", type=Path, default=REPO / "out" / "demo")
+    demo.add_argument("--seed", type=_seed, default=1)
+    demo.add_argument("--offline", action="store_true", help="the in-process loop instead of SITL + daemon + GCS")
     demo.set_defaults(func=cmd_demo)
     srv = sub.add_parser("serve", help="the plant as a MAVLink peer over UDP (PX4 simulator API)")
     serve_config.add_arguments(srv)
     srv.set_defaults(func=cmd_serve)
+    ev = sub.add_parser("evaluate", help="scenario x controller matrix: report.md and the paper's figures")
+    evaluate.add_arguments(ev)
+    ev.set_defaults(func=evaluate.cmd_evaluate)
+    camp = sub.add_parser("campaign", help="Monte Carlo over randomised vehicles, judged by the scenario's criteria")
+    campaign_cli.add_arguments(camp, seed_type=_seed)
+    camp.set_defaults(func=campaign_cli.cmd_campaign)
     return parser
 
 
@@ -109,16 +117,20 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from sitl.offline import run_offline
-    from sitl.record import write_record
-    from sitl.scenario import load_scenario
+    if args.offline:
+        from sitl.offline import run_offline
+        from sitl.record import write_record
+        from sitl.scenario import load_scenario
 
-    scn = load_scenario(DEFAULT_SCENARIO)
-    result = run_offline(scn, "adrc")
-    rec = write_record(args.out / "flight_record.csv", result.record)
-    print(format_table(f"{result.scenario} / adrc, in-process", result.metrics.as_dict()))
-    print(f"flight record: {rec}")
-    return 0
+        scn = load_scenario(DEFAULT_SCENARIO)
+        result = run_offline(scn, "adrc")
+        rec = write_record(args.out / "flight_record.csv", result.record)
+        print(format_table(f"{result.scenario} / adrc, in-process", result.metrics.as_dict()))
+        print(f"flight record: {rec}")
+        return 0
+    from sitl.demo import run_demo
+
+    return run_demo(args.out, seed=args.seed)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,16 +4,27 @@ Windows: rate errors over the maneuver (T1..T4 of the flip; the whole run
 for hover scenarios); attitude error vs q_d at the end of the rotation (T4)
 and ``settle_s`` later. ISE follows eq 13 on one axis; its disturbance term
 is in the scenario's units reading: rad/s^2 (zeta / J) or N m.
+
+``compute_metrics`` reads a full record (sitl.record.COLUMNS) or, given
+``columns``, any table holding at least METRIC_COLUMNS (the offline loop's
+lean path keeps only those): the same arithmetic either way.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from sitl.record import COL
+
+# What compute_metrics reads; the lean offline path records these, in this order.
+METRIC_COLUMNS: tuple[str, ...] = (
+    "t_s", "wx", "wy", "wz", "wdx", "wdy", "wdz", "qw", "qx", "qy", "qz", "qdw", "qdx", "qdy", "qdz", "z",
+    "tcx", "tcy", "tcz", "whx", "why", "whz", "zx", "zy", "zz", "zhx", "zhy", "zhz",
+)
 
 
 @dataclass(frozen=True)
@@ -35,14 +46,15 @@ class Metrics:
         return asdict(self)
 
 
-def _cols(rec: np.ndarray, *names: str) -> np.ndarray:
-    return rec[:, [COL[n] for n in names]]
+def _cols(rec: np.ndarray, *names: str, col: Mapping[str, int] = COL) -> np.ndarray:
+    return rec[:, [col[n] for n in names]]
 
 
-def attitude_error_deg(rec: np.ndarray) -> np.ndarray:
+def attitude_error_deg(rec: np.ndarray, columns: Mapping[str, int] | None = None) -> np.ndarray:
     """Angle of q_d^-1 (x) q per row, q and -q the same attitude."""
-    q = _cols(rec, "qw", "qx", "qy", "qz")
-    qd = _cols(rec, "qdw", "qdx", "qdy", "qdz")
+    col = COL if columns is None else columns
+    q = _cols(rec, "qw", "qx", "qy", "qz", col=col)
+    qd = _cols(rec, "qdw", "qdx", "qdy", "qdz", col=col)
     dot = np.abs(np.sum(q * qd, axis=1)).clip(0.0, 1.0)
     return np.degrees(2.0 * np.arccos(dot))
 
@@ -53,27 +65,29 @@ def _index_at(t: np.ndarray, t_s: float) -> int:
 
 def compute_metrics(rec: np.ndarray, *, window_s: tuple[float, float], t_end_s: float, settle_s: float,
                     t_start_s: float, axis: int, inertia_axis_kg_m2: float, units: str,
-                    torque_bound_nm: tuple[float, float, float], dt_s: float) -> Metrics:
-    t = rec[:, COL["t_s"]]
-    w = _cols(rec, "wx", "wy", "wz")
-    wd = _cols(rec, "wdx", "wdy", "wdz")
+                    torque_bound_nm: tuple[float, float, float], dt_s: float,
+                    columns: Mapping[str, int] | None = None) -> Metrics:
+    col = COL if columns is None else columns
+    t = rec[:, col["t_s"]]
+    w = _cols(rec, "wx", "wy", "wz", col=col)
+    wd = _cols(rec, "wdx", "wdy", "wdz", col=col)
     in_win = (t >= window_s[0] - 1e-9) & (t < window_s[1] - 1e-9)
     if not in_win.any():
         in_win = np.ones_like(t, dtype=bool)
     err = np.linalg.norm(w - wd, axis=1)[in_win]
-    att = attitude_error_deg(rec)
+    att = attitude_error_deg(rec, col)
     i_end = _index_at(t, t_end_s)
     i_set = _index_at(t, t_end_s + settle_s)
-    z = rec[:, COL["z"]]
+    z = rec[:, col["z"]]
     i0 = _index_at(t, t_start_s)
     altitude_lost = max(0.0, float(np.max(z[i0:]) - z[i0]))  # NED: larger z is lower
     rotation = float(np.sum(w[i0:, axis]) * dt_s)
-    tc = _cols(rec, "tcx", "tcy", "tcz")
+    tc = _cols(rec, "tcx", "tcy", "tcz", col=col)
     bound = np.array(torque_bound_nm)
     at_bound = np.any(np.abs(tc) >= bound * (1.0 - 1e-6), axis=1)
-    wh = _cols(rec, "whx", "why", "whz")[:, axis]
-    zeta = rec[:, COL[("zx", "zy", "zz")[axis]]]
-    zhat = rec[:, COL[("zhx", "zhy", "zhz")[axis]]]
+    wh = _cols(rec, "whx", "why", "whz", col=col)[:, axis]
+    zeta = rec[:, col[("zx", "zy", "zz")[axis]]]
+    zhat = rec[:, col[("zhx", "zhy", "zhz")[axis]]]
     scale = 1.0 / inertia_axis_kg_m2 if units == "rad_s2" else 1.0
     ise = float(np.sum((w[:, axis] - wh) ** 2 + ((zeta - zhat) * scale) ** 2) * dt_s)
     rms_zeta = float(np.sqrt(np.mean(zeta ** 2)))

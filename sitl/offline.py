@@ -5,6 +5,13 @@ whole-sample command delay, physics sub-steps inside the plant. The loop
 reproduces the paper's experiments (sec 4.1 disturbance, sec 4.2 flips)
 and is what the over-UDP SITL does minus the sockets, so its numbers are the
 floor the daemon is measured against.
+
+``record=False`` is the campaign's lean path: the same loop, keeping only
+the columns the metrics read (sitl.metrics.METRIC_COLUMNS) in a list of
+tuples instead of the full 48-column array, so the metrics are bit-identical
+and ``OfflineResult.record`` comes back empty. ``disturbance_phase_s``
+shifts the disturbance's time axis (xi(t + phase)), which is how a campaign
+randomises its phase; 0 leaves it as the scenario says.
 """
 
 from __future__ import annotations
@@ -23,7 +30,7 @@ from autopilot.frames import q_from_euler, q_to_euler
 from autopilot.maneuver import FlipRunner
 from sitl import plant
 from sitl.disturbance import torque_nm as disturbance_torque_nm
-from sitl.metrics import Metrics, compute_metrics
+from sitl.metrics import METRIC_COLUMNS, Metrics, compute_metrics
 from sitl.record import COLUMNS
 from sitl.scenario import AXES, Scenario
 from sitl.sensors import SensorModel
@@ -35,7 +42,7 @@ class OfflineResult:
     controller: str
     rate_hz: float
     metrics: Metrics
-    record: np.ndarray  # rows of sitl.record.COLUMNS
+    record: np.ndarray  # rows of sitl.record.COLUMNS; no rows when run with record=False
 
 
 def make_core(scn: Scenario, controller: str) -> FlightCore:
@@ -48,7 +55,7 @@ def make_core(scn: Scenario, controller: str) -> FlightCore:
 
 
 def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None = None,
-                seed: int | None = None) -> OfflineResult:
+                seed: int | None = None, *, record: bool = True, disturbance_phase_s: float = 0.0) -> OfflineResult:
     sf = scn.spec
     rate = rate_hz or scn.rate_hz
     dt = 1.0 / rate
@@ -75,10 +82,12 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
     for _ in range(sf.delay_steps):
         pending.append(applied)
     core.reset_motors(applied)
-    rows = np.empty((n_steps, len(COLUMNS)))
+    rows = np.empty((n_steps if record else 0, len(COLUMNS)))
+    lean: list[tuple[float, ...]] = []
     dist = sf.disturbance
     inertia = vehicle.inertia_kg_m2
     first = True
+    eso = getattr(core.controller, "eso", None)
     for k in range(n_steps):
         t = k * dt
         imu = sensors.sample(vehicle, state, dt)
@@ -97,15 +106,18 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
             applied = pending.popleft()
         else:
             applied = out.motor_cmd
-        ext = disturbance_torque_nm(dist, inertia, t)
+        ext = disturbance_torque_nm(dist, inertia, t + disturbance_phase_s)
         zeta = plant.total_disturbance_nm(vehicle, state, ext)
         est = out.estimate
-        ctrl = core.controller
-        w_hat = getattr(getattr(ctrl, "eso", None), "rate_hat", est.rate_rad_s)
-        rows[k] = (t, *state.rate_rad_s, *out.rate_d_rad_s, *state.q, *out.q_d, *est.q,
-                   *zeta, *out.zeta_hat_nm, *w_hat, *out.torque_cmd_nm, *out.allocation.torque_nm,
-                   *out.motor_cmd, *state.pos_ned_m, *state.vel_ned_m_s, est.z_m, est.vz_m_s,
-                   out.allocation.thrust_n, float(phase))
+        w_hat = eso.rate_hat if eso is not None else est.rate_rad_s
+        if record:
+            rows[k] = (t, *state.rate_rad_s, *out.rate_d_rad_s, *state.q, *out.q_d, *est.q,
+                       *zeta, *out.zeta_hat_nm, *w_hat, *out.torque_cmd_nm, *out.allocation.torque_nm,
+                       *out.motor_cmd, *state.pos_ned_m, *state.vel_ned_m_s, est.z_m, est.vz_m_s,
+                       out.allocation.thrust_n, float(phase))
+        else:  # the order of sitl.metrics.METRIC_COLUMNS
+            lean.append((t, *state.rate_rad_s, *out.rate_d_rad_s, *state.q, *out.q_d, state.pos_ned_m[2],
+                         *out.torque_cmd_nm, *w_hat, *zeta, *out.zeta_hat_nm))
         state = plant.step(vehicle, state, applied, ext, dt, sf.physics_substeps)
     axis = AXES[man.axis] if man.kind == "flip" else AXES.get(dist.axis, 1)
     if flip_spec is not None:
@@ -118,9 +130,14 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
         window = (0.0, sf.duration_s)
         t_end = sf.duration_s
         t_start = 0.0
-    metrics = compute_metrics(rows, window_s=window, t_end_s=t_end, settle_s=man.settle_s, t_start_s=t_start,
+    if record:
+        table, columns = rows, None
+    else:
+        table = np.array(lean, dtype=float).reshape(-1, len(METRIC_COLUMNS))
+        columns = {name: i for i, name in enumerate(METRIC_COLUMNS)}
+    metrics = compute_metrics(table, window_s=window, t_end_s=t_end, settle_s=man.settle_s, t_start_s=t_start,
                               axis=axis, inertia_axis_kg_m2=inertia[axis], units=dist.units,
-                              torque_bound_nm=scn.model.torque_bounds_nm(), dt_s=dt)
+                              torque_bound_nm=scn.model.torque_bounds_nm(), dt_s=dt, columns=columns)
     return OfflineResult(sf.name, controller, rate, metrics, rows)
 
 

@@ -195,7 +195,7 @@ class PlantServer:
                         if bad:
                             stats.non_finite_commands += 1
                         t, state = sim.t_s, sim.state
-                        truth.row(t, state, sim.advance(motors), armed)
+                        truth.row(t, state, sim.advance(motors), armed, sim.last_zeta_nm)
                         stats.steps += 1
                         if sim.k >= n:
                             return
@@ -251,7 +251,7 @@ class PlantServer:
             if now - deadline > _MAX_LAG_S:
                 deadline = now
             t, state = sim.t_s, sim.state
-            truth.row(t, state, sim.advance(motors), armed)
+            truth.row(t, state, sim.advance(motors), armed, sim.last_zeta_nm)
             stats.steps += 1
 
 

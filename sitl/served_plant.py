@@ -75,6 +75,8 @@ class SimPlant:
             self.delay.append(motors)
             motors = self.delay.popleft()
         ext = disturbance_torque_nm(self.dist, self.inertia, self.t_s) if self.dist.kind != "none" else ZERO3
+        # The paper's total disturbance at this state (eq 6), logged so the ESO can be judged.
+        self.last_zeta_nm = plant.total_disturbance_nm(self.model, self.state, ext, motors)
         self.state = plant.step(self.model, self.state, motors, ext, self.dt_s, self.substeps)
         self.k += 1
         return motors

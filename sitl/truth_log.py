@@ -10,6 +10,7 @@ Columns (SI units, frames as autopilot/frames.py):
     m1 m2 m3 m4       motor commands applied over [t, t + dt), [0, 1], PX4 quad-X order
     armed             1 if the controller's last command was armed, else 0
     on_ground         1 while resting on the ground plane
+    zx zy zz          total disturbance zeta = -w x Jw + G_a + xi over the step (paper eq 6), N m
 
 Numbers are written with ``repr`` (shortest round-trip form), so a run is
 byte-identical for a seed. Rows are buffered in memory and written whole:
@@ -28,9 +29,9 @@ from types import TracebackType
 from sitl.plant import PlantState
 
 COLUMNS = ("t", "qw", "qx", "qy", "qz", "wx", "wy", "wz", "x", "y", "z", "vx", "vy", "vz",
-           "m1", "m2", "m3", "m4", "armed", "on_ground")
+           "m1", "m2", "m3", "m4", "armed", "on_ground", "zx", "zy", "zz")
 FLUSH_INTERVAL_S = 1.0
-_ROW = ",".join(["%r"] * 18 + ["%d", "%d"]) + "\n"
+_ROW = ",".join(["%r"] * 18 + ["%d", "%d"] + ["%r"] * 3) + "\n"
 
 
 class TruthLog:
@@ -51,14 +52,15 @@ class TruthLog:
             self._file.flush()
         self._next_flush = clock() + flush_interval_s
 
-    def row(self, t_s: float, state: PlantState, motors: tuple[float, float, float, float], armed: bool) -> None:
+    def row(self, t_s: float, state: PlantState, motors: tuple[float, float, float, float], armed: bool,
+            zeta_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         """Log ``state`` at ``t_s`` and the command applied from it."""
         if self._file is None:
             return
         q, w, p, v = state.q, state.rate_rad_s, state.pos_ned_m, state.vel_ned_m_s
         self._pending.append(_ROW % (t_s, q[0], q[1], q[2], q[3], w[0], w[1], w[2], p[0], p[1], p[2],
                                      v[0], v[1], v[2], motors[0], motors[1], motors[2], motors[3],
-                                     armed, state.on_ground))
+                                     armed, state.on_ground, zeta_nm[0], zeta_nm[1], zeta_nm[2]))
         if self._clock() >= self._next_flush:
             self.flush()
 

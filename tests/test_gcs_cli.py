@@ -164,6 +164,11 @@ def test_takeoff_when_disarmed_exits_4_and_says_so(vehicle: Vehicle) -> None:
     assert r.returncode == 4 and "not armed" in r.stderr
 
 
+def test_rates_when_disarmed_exits_4_and_says_so(vehicle: Vehicle) -> None:
+    r = vehicle.gcs("rates", "0", "0", "0", "0.3", "--duration", "1")
+    assert r.returncode == 4 and "not armed" in r.stderr
+
+
 def test_offboard_without_a_setpoint_stream_exits_4_with_result_and_reason(vehicle: Vehicle) -> None:
     r = vehicle.gcs("mode", "OFFBOARD")
     assert r.returncode == 4

@@ -432,7 +432,7 @@ def test_truth_log_flushes_whole_rows_once_a_second_and_on_close(tmp_path):
     now[0] = 1.0
     log.row(0.004, state, (0.5, 0.5, 0.5, 0.5), True)
     text = path.read_text()
-    assert text.count("\n") == 4 and text.endswith("0.5,0.5,0.5,0.5,1,1\n")
+    assert text.count("\n") == 4 and text.endswith("0.5,0.5,0.5,0.5,1,1,0.0,0.0,0.0\n")
     log.row(0.006, state, OFF, False)
     log.close()
     assert path.read_text().count("\n") == 5

@@ -115,7 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
     add("land", "land and wait until on the ground and disarmed")
     param = add("param", "read, write or list parameters")
     psub = param.add_subparsers(dest="param_command", required=True, metavar="ACTION")
-    psub.add_parser("get", parents=[common], help="print one parameter").add_argument("name", type=param_name, metavar="NAME")
+    pget = psub.add_parser("get", parents=[common], help="print one parameter")
+    pget.add_argument("name", type=param_name, metavar="NAME")
     pset = psub.add_parser("set", parents=[common], help="write one parameter and check the echo")
     pset.add_argument("name", type=param_name, metavar="NAME")
     pset.add_argument("value", type=param_value, metavar="VALUE")
@@ -133,7 +134,8 @@ def build_parser() -> argparse.ArgumentParser:
     flip.add_argument("--alt", dest="altitude_m", metavar="M", type=number(0.5, 100.0, "flip altitude (m)"),
                       default=5.0, help="altitude above home to flip at, m (default 5)")
     flip.add_argument("--rate-max", dest="rate_max_rad_s", metavar="W",
-                      type=number(0.0, 60.0, "rate max (rad/s)", lo_open=True), default=0.0, help="peak rate, rad/s (default: the vehicle's FLIP_W_MAX; 26 streamed)")
+                      type=number(0.0, 60.0, "rate max (rad/s)", lo_open=True), default=0.0,
+                      help="peak rate, rad/s (default: the vehicle's FLIP_W_MAX; 26 streamed)")
     flip.add_argument("--ramp", dest="ramp_s", metavar="T", type=number(0.0, 2.0, "ramp (s)", lo_open=True),
                       default=0.0, help="rate ramp time, s (default: the vehicle's FLIP_RAMP_T; 0.2 streamed)")
     flip.add_argument("--stream", action="store_true", help="stream eq 14 w_d(t) from the ground (OFFBOARD)")
@@ -173,8 +175,7 @@ def _state_line(v: Vehicle) -> str:
 
 
 async def cmd_status(v: Vehicle, args: argparse.Namespace) -> int:
-    # All three are streamed by default (>= 2 Hz); REQUEST_MESSAGE would be quicker, but the daemon fails
-    # it for every message but AUTOPILOT_VERSION (see the report), so only wait for the streams.
+    # All three are streamed by default (>= 2 Hz): waiting for the streams needs no REQUEST_MESSAGE.
     wanted = ("EXTENDED_SYS_STATE", "ATTITUDE", "LOCAL_POSITION_NED")
     await v.wait_state(lambda s: all(k in s.link.latest for k in wanted), ", ".join(wanted))
     att = v.attitude

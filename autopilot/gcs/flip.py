@@ -30,7 +30,7 @@ from autopilot.frames import Quat, q_conj, q_from_euler, q_mul, tilt_rad
 from autopilot.gcs import params
 from autopilot.gcs.errors import GcsError, Refused
 from autopilot.gcs.offboard import PRE_STREAM_S, SetpointStream, enter_offboard
-from autopilot.gcs.vehicle import Vehicle, at_altitude
+from autopilot.gcs.vehicle import LandedState, Vehicle, at_altitude
 from autopilot.px4_modes import FlightMode
 
 M = mavlink
@@ -39,6 +39,7 @@ MAV_CMD_FLIP = M.MAV_CMD_USER_1
 LEVEL_S = 1.0  # level attitude setpoint after the streamed rotation
 HOVER_AFTER_S = 2.0
 TELEMETRY_HZ = 200.0  # ATTITUDE_QUATERNION / LOCAL_POSITION_NED while flipping
+ROTATION_TOLERANCE_DEG = 45.0  # telemetry estimate vs asked: beyond this the flip failed (exit 1)
 ALIAS_WARN_RAD = math.radians(120.0)
 STABLE_SAMPLES = 10  # consecutive LOCAL_POSITION_NED samples of steady, level hover before flipping
 STABLE_CLIMB_M_S = 0.2
@@ -80,11 +81,21 @@ class FlipMonitor:
         self.samples = 0
         self.max_step_rad = 0.0  # largest rotation between two samples: near pi, the sum may have aliased
         self._q: Quat | None = None
+        self._altitude_m = start_altitude_m
+        self._flipping = True  # until told otherwise by the vehicle's STATUSTEXT
 
     def __call__(self, m: Any) -> None:
         kind = m.get_type()
+        if kind == "STATUSTEXT" and m.text.startswith("FLIP: start"):
+            # Altitude loss counts from where the flip begins (an onboard sequence starts on the ground).
+            self.start_altitude_m = self.min_altitude_m = self._altitude_m
+            self._flipping = True
+        elif kind == "STATUSTEXT" and m.text.startswith("FLIP: complete"):
+            self._flipping = False
         if kind == "LOCAL_POSITION_NED":
-            self.min_altitude_m = min(self.min_altitude_m, -m.z)
+            self._altitude_m = -m.z
+            if self._flipping:
+                self.min_altitude_m = min(self.min_altitude_m, -m.z)
         elif kind == "ATTITUDE_QUATERNION":
             q = (m.q1, m.q2, m.q3, m.q4)
             if self._q is not None:
@@ -124,15 +135,29 @@ async def wait_stable_hover(v: Vehicle, altitude_m: float) -> None:
     await v.link.wait_for(steady, v.timeout_s, f"a steady level hover at {altitude_m:g} m")
 
 
-async def _onboard(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> None:
+async def _onboard_sequence(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> None:
+    """Arm, take off, flip and land as one onboard sequence that runs on the vehicle's clock.
+
+    The takeoff is sent during the vehicle's spool-up and the flip (param5 = 1: land
+    2 s after it) while the takeoff climbs, so the vehicle queues it until it holds its
+    altitude. Nothing then waits on this script's wall clock, which makes a lockstep
+    run repeatable to the bit for a seed.
+    """
     mark = v.link.rx_count
-    await v.command(MAV_CMD_FLIP, req.axis, req.turns, req.rate_max_rad_s, req.ramp_s, what="flip (MAV_CMD_USER_1)")
+    await v.arm()
+    await v.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, req.altitude_m, what="takeoff")
+    await v.command(MAV_CMD_FLIP, req.axis, req.turns, req.rate_max_rad_s, req.ramp_s, 1.0,
+                    what="flip (MAV_CMD_USER_1)")
+    climb_s = req.altitude_m / 0.5  # generous: the vehicle climbs at MPC_TKO_SPEED >= 0.5 m/s
     end = await v.link.wait_for(
         lambda m: m.get_type() == "STATUSTEXT" and m.rx_index > mark
-        and (m.text.startswith("FLIP: complete") or m.text.startswith("FLIP: aborted")),
-        v.timeout_s + spec.times_s()[5], "FLIP: complete")
+        and (m.text.startswith("FLIP: complete") or m.text.startswith("FLIP: aborted")
+             or "flip dropped" in m.text or "flip refused" in m.text),
+        v.timeout_s + climb_s + spec.times_s()[5], "FLIP: complete")
     if not end.text.startswith("FLIP: complete"):
         raise GcsError(f"flip failed: {end.text}")
+    await v.wait_state(lambda s: s.landed_state == LandedState.ON_GROUND and not s.armed, "landed and disarmed",
+                       v.timeout_s + 2.0 + req.altitude_m / 0.2)
 
 
 async def _streamed(v: Vehicle, spec: FlipSpec, hover: float) -> None:
@@ -157,6 +182,30 @@ async def _streamed(v: Vehicle, spec: FlipSpec, hover: float) -> None:
         await v.set_mode("AUTO.LOITER", FlightMode.LOITER)
 
 
+async def _fly_onboard(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> FlipResult:
+    for msg_id in (M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED):
+        await v.set_message_rate(msg_id, TELEMETRY_HZ)
+    monitor = FlipMonitor(req.axis, req.altitude_m)
+    remove = v.link.add_listener(monitor)
+    log.info("flipping: %+g turn(s) about %s, onboard", req.turns, ("roll", "pitch")[req.axis])
+    try:
+        await _onboard_sequence(v, req, spec)
+    except (GcsError, asyncio.CancelledError):
+        if v.armed:
+            with contextlib.suppress(GcsError):
+                log.warning("asking the vehicle to land")
+                v.timeout_s = min(v.timeout_s, 2.0)
+                await v.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, math.nan, math.nan, math.nan, math.nan, what="land")
+        raise
+    finally:
+        remove()
+    result = monitor.result()
+    if abs(result.rotation_deg - req.turns * 360.0) > ROTATION_TOLERANCE_DEG:
+        raise GcsError(f"flip rotated {result.rotation_deg:+.0f} deg of the {req.turns * 360.0:+.0f} deg asked "
+                       f"(altitude loss {result.altitude_loss_m:.2f} m); the vehicle has landed")
+    return result
+
+
 async def fly_flip(v: Vehicle, req: FlipRequest) -> FlipResult:
     """The whole flow; returns once landed and disarmed. A failure in the air asks the vehicle to land."""
     spec = req.spec()
@@ -166,6 +215,8 @@ async def fly_flip(v: Vehicle, req: FlipRequest) -> FlipResult:
     hover = await params.get_value(v.link, "MPC_THR_HOVER", v.timeout_s)
     if req.stream and spec.thrust_elevation * hover > 1.0:
         raise Refused(f"flip: {spec.thrust_elevation:g} x MPC_THR_HOVER {hover:g} exceeds full thrust")
+    if not req.stream and not v.armed:
+        return await _fly_onboard(v, req, spec)
     if not v.armed:
         await v.arm()
     try:
@@ -178,7 +229,7 @@ async def fly_flip(v: Vehicle, req: FlipRequest) -> FlipResult:
         log.info("flipping: %+g turn(s) about %s, %s", req.turns, ("roll", "pitch")[req.axis],
                  "streamed from the ground" if req.stream else "onboard")
         try:
-            await (_streamed(v, spec, hover) if req.stream else _onboard(v, req, spec))
+            await _streamed(v, spec, hover)
         finally:
             remove()
         for msg_id in (M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED):
@@ -193,4 +244,8 @@ async def fly_flip(v: Vehicle, req: FlipRequest) -> FlipResult:
                 v.timeout_s = min(v.timeout_s, 2.0)
                 await v.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, math.nan, math.nan, math.nan, math.nan, what="land")
         raise
-    return monitor.result()
+    result = monitor.result()
+    if abs(result.rotation_deg - req.turns * 360.0) > ROTATION_TOLERANCE_DEG:
+        raise GcsError(f"flip rotated {result.rotation_deg:+.0f} deg of the {req.turns * 360.0:+.0f} deg asked "
+                       f"(altitude loss {result.altitude_loss_m:.2f} m); the vehicle has landed")
+    return result

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
 from collections.abc import Callable
 from typing import Any
 
@@ -21,7 +22,9 @@ from autopilot.gcs.vehicle import Vehicle, set_mode_params
 from autopilot.px4_modes import FlightMode
 
 M = mavlink
+log = logging.getLogger(__name__)
 STREAM_RATE_HZ = 100.0
+STALL_WARN_PERIODS = 3
 PRE_STREAM_S = 0.3  # setpoints flowing before OFFBOARD is asked for
 RATES_ONLY = M.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE  # type_mask 128: body rates, attitude ignored
 ATTITUDE_ONLY = 0b111  # type_mask: body rates ignored, attitude quaternion used
@@ -52,10 +55,13 @@ class SetpointStream:
 
     async def _run(self) -> None:
         loop = asyncio.get_running_loop()
-        next_t = loop.time()
+        next_t = last = loop.time()
         while True:
             now = loop.time()
             self.v.link.send(self._source(now - self._t0))
+            if now - last > STALL_WARN_PERIODS * self.period_s:  # the vehicle held a stale setpoint meanwhile
+                log.warning("setpoint stream stalled %.0f ms", (now - last) * 1e3)
+            last = now
             next_t = max(next_t + self.period_s, now)  # hold the rate; no burst after a stall
             await asyncio.sleep(next_t - loop.time())
 
