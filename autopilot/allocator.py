@@ -23,7 +23,8 @@ from autopilot.motor_model import torque_from_thrusts
 from autopilot.vehicle import Vehicle
 
 
-@dataclass(frozen=True, slots=True)
+# Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
+@dataclass(slots=True)
 class Allocation:
     motor_cmd: tuple[float, float, float, float]  # normalised [0, 1], PX4 quad-X order
     thrust_n: float  # collective delivered
@@ -54,67 +55,88 @@ class Allocator:
         """Rotor targets for a collective (N) and torque (N m) within per-rotor thrust bounds.
 
         ``bounds_n`` = (lo, hi) per rotor, what the rotors can reach over the
-        next interval (from the motor model); default [0, T_max].
+        next interval (from the motor model); default [0, T_max]. Unrolled over
+        the four rotors: this runs every control step.
         """
-        if not (math.isfinite(thrust_n) and all(math.isfinite(t) for t in torque_nm)):
+        tx, ty, tz = torque_nm
+        if not (math.isfinite(thrust_n) and math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
             return Allocation((0.0, 0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0), True)
         # Far beyond any rotor's reach either way; clamping first keeps the arithmetic finite.
-        thrust_n = min(thrust_n, 1e6)
-        torque_nm = (max(-1e6, min(1e6, torque_nm[0])), max(-1e6, min(1e6, torque_nm[1])),
-                     max(-1e6, min(1e6, torque_nm[2])))
+        big = 1e6
+        thrust_n = thrust_n if thrust_n < big else big
+        tx = tx if -big < tx < big else math.copysign(big, tx)
+        ty = ty if -big < ty < big else math.copysign(big, ty)
+        tz = tz if -big < tz < big else math.copysign(big, tz)
         tmax = self._tmax
         lo, hi = bounds_n if bounds_n is not None else (self._lo0, self._hi0)
-        inv4a = 1.0 / (4.0 * self._a)
-        tx, ty, tz = torque_nm
+        l1, l2, l3, l4 = lo
+        h1, h2, h3, h4 = hi
         # Roll/pitch share of each rotor: tau_x = sum(-y_i T_i), tau_y = sum(x_i T_i).
-        rp = [(-sy * tx + sx * ty) * inv4a for sx, sy in self._signs]
-        # Largest k <= 1 such that some collective fits every rotor: for each pair,
-        # lo_i - k rp_i <= hi_j - k rp_j.
-        k = 1.0
-        for i in range(4):
-            for j in range(4):
-                d = rp[j] - rp[i]
-                if d > 1e-12:
-                    k = min(k, (hi[j] - lo[i]) / d)
-        saturated = k < 1.0
-        k = max(k, 0.0)
-        if saturated:
-            rp = [r * k for r in rp]
+        k4a = 1.0 / (4.0 * self._a)
+        (sx1, sy1), (sx2, sy2), (sx3, sy3), (sx4, sy4) = self._signs
+        r1 = (sx1 * ty - sy1 * tx) * k4a
+        r2 = (sx2 * ty - sy2 * tx) * k4a
+        r3 = (sx3 * ty - sy3 * tx) * k4a
+        r4 = (sx4 * ty - sy4 * tx) * k4a
+        saturated = False
+        c_lo = max(l1 - r1, l2 - r2, l3 - r3, l4 - r4)
+        c_hi = min(h1 - r1, h2 - r2, h3 - r3, h4 - r4)
+        if c_lo > c_hi:
+            # No collective fits: the largest k < 1 with lo_i - k r_i <= hi_j - k r_j for all pairs.
+            rp, lo_t, hi_t = (r1, r2, r3, r4), lo, hi
+            k = 1.0
+            for a in range(4):
+                for b in range(4):
+                    d = rp[b] - rp[a]
+                    if d > 1e-12:
+                        kk = (hi_t[b] - lo_t[a]) / d
+                        if kk < k:
+                            k = kk
+            k = k if k > 0.0 else 0.0
+            r1, r2, r3, r4 = r1 * k, r2 * k, r3 * k, r4 * k
+            saturated = True
+            c_lo = max(l1 - r1, l2 - r2, l3 - r3, l4 - r4)
+            c_hi = min(h1 - r1, h2 - r2, h3 - r3, h4 - r4)
         # Airmode: slide the collective so the roll/pitch demand fits.
-        c = 0.25 * max(thrust_n, 0.0)
-        c_lo = max(lo[i] - rp[i] for i in range(4))
-        c_hi = min(hi[i] - rp[i] for i in range(4))
+        c = 0.25 * thrust_n if thrust_n > 0.0 else 0.0
         if c < c_lo and not airmode:
             # On or near the ground, raising the collective for torque lifts the vehicle
             # off again (a touchdown's jolt asks for a lot of torque): shrink the torque.
             k = 1.0
-            for i in range(4):
-                if c + rp[i] < lo[i] and rp[i] < 0.0:
-                    k = min(k, max(0.0, (c - lo[i]) / -rp[i]))
-            rp = [r * k for r in rp]
+            for r, lo_i in ((r1, l1), (r2, l2), (r3, l3), (r4, l4)):
+                if r < 0.0 and c + r < lo_i:
+                    kk = (c - lo_i) / -r
+                    k = min(k, kk if kk > 0.0 else 0.0)
+            r1, r2, r3, r4 = r1 * k, r2 * k, r3 * k, r4 * k
             c_lo, saturated = c, True
         if c < c_lo:
             c, saturated = c_lo, True
         elif c > c_hi:
-            c, saturated = max(c_hi, c_lo), True
+            c, saturated = (c_hi if c_hi > c_lo else c_lo), True
         # Yaw last: the largest fraction of it that keeps every rotor in range.
-        yaw = [s * tz / (4.0 * self._km) if self._km > 0 else 0.0 for s in self._yaw]
+        ys = tz / (4.0 * self._km) if self._km > 0 else 0.0
+        s1, s2, s3, s4 = self._yaw
         k = 1.0
-        for i in range(4):
-            base = c + rp[i]
-            y = yaw[i]
-            if y > 0 and base + y > hi[i]:
-                k = min(k, (hi[i] - base) / y)
-            elif y < 0 and base + y < lo[i]:
-                k = min(k, (lo[i] - base) / y)
+        for base, y, lo_i, hi_i in ((c + r1, s1 * ys, l1, h1), (c + r2, s2 * ys, l2, h2),
+                                    (c + r3, s3 * ys, l3, h3), (c + r4, s4 * ys, l4, h4)):
+            if y > 0.0 and base + y > hi_i:
+                k = min(k, (hi_i - base) / y)
+            elif y < 0.0 and base + y < lo_i:
+                k = min(k, (lo_i - base) / y)
         if k < 1.0:
             saturated = True
-            k = max(k, 0.0)
-        thrusts = tuple(min(max(c + rp[i] + k * yaw[i], 0.0), tmax) for i in range(4))
+            k = k if k > 0.0 else 0.0
+        ky = k * ys
+        t1 = min(max(c + r1 + s1 * ky, 0.0), tmax)
+        t2 = min(max(c + r2 + s2 * ky, 0.0), tmax)
+        t3 = min(max(c + r3 + s3 * ky, 0.0), tmax)
+        t4 = min(max(c + r4 + s4 * ky, 0.0), tmax)
         inv = 1.0 / tmax
-        cmd = tuple(math.sqrt(t * inv) for t in thrusts)
-        delivered = torque_from_thrusts(thrusts, self._pos, self._yaw, self._km)  # type: ignore[arg-type]
-        return Allocation(cmd, sum(thrusts), delivered, saturated)  # type: ignore[arg-type]
+        sq = math.sqrt
+        thrusts = (t1, t2, t3, t4)
+        delivered = torque_from_thrusts(thrusts, self._pos, self._yaw, self._km)
+        return Allocation((sq(t1 * inv), sq(t2 * inv), sq(t3 * inv), sq(t4 * inv)), t1 + t2 + t3 + t4,
+                          delivered, saturated)
 
     def torque_of(self, thrusts: tuple[float, float, float, float]) -> Vec3:
         return torque_from_thrusts(thrusts, self._pos, self._yaw, self._km)

@@ -48,7 +48,8 @@ class Setpoint:
     airmode: bool = True  # may raise the collective to fit torque (off near the ground)
 
 
-@dataclass(frozen=True, slots=True)
+# Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
+@dataclass(slots=True)
 class ImuInput:
     gyro_rad_s: Vec3
     accel_m_s2: Vec3
@@ -61,7 +62,8 @@ class AttitudeLoopGains:
     rate_max_rad_s: Vec3 = (3.5, 3.5, 2.0)
 
 
-@dataclass(frozen=True, slots=True)
+# Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
+@dataclass(slots=True)
 class CoreOutput:
     motor_cmd: tuple[float, float, float, float]
     torque_cmd_nm: Vec3

@@ -144,33 +144,43 @@ class Eso:
         """
         if abs(dt_s - self._dt_s) > 1e-12:  # jitter-free dt: gains cached
             self._retune(dt_s)
-        tau = self._tau_input
-        inv_j = self._inv_j
-        w = self.rate_hat
+        tx, ty, tz = self._tau_input
+        ix, iy, iz = self._inv_j
+        wx, wy, wz = self.rate_hat
+        mx, my, mz = rate_meas_rad_s
         zs, zds = self._zs, self._zds
-        half_dt2 = 0.5 * dt_s * dt_s
-        new_w = [0.0, 0.0, 0.0]
+        h = dt_s
+        # Unrolled per axis: this runs every control step.
         if self._gains.order == 2:
             l1, l2 = self._l
-            for i in range(3):
-                pred = w[i] + dt_s * (tau[i] * inv_j[i] + zs[i])
-                e = rate_meas_rad_s[i] - pred
-                new_w[i] = pred + l1 * e
-                zs[i] += l2 * e
+            px = wx + h * (tx * ix + zs[0])
+            py = wy + h * (ty * iy + zs[1])
+            pz = wz + h * (tz * iz + zs[2])
+            ex, ey, ez = mx - px, my - py, mz - pz
+            zs[0] += l2 * ex
+            zs[1] += l2 * ey
+            zs[2] += l2 * ez
         else:
             l1, l2, l3 = self._l
-            for i in range(3):
-                pred = w[i] + dt_s * (tau[i] * inv_j[i] + zs[i]) + half_dt2 * zds[i]
-                z_pred = zs[i] + dt_s * zds[i]
-                e = rate_meas_rad_s[i] - pred
-                new_w[i] = pred + l1 * e
-                zs[i] = z_pred + l2 * e
-                zds[i] += l3 * e
-        if not all(math.isfinite(x) for x in new_w) or not all(math.isfinite(x) for x in zs + zds):
+            hh = 0.5 * h * h
+            dx, dy, dz = zds
+            px = wx + h * (tx * ix + zs[0]) + hh * dx
+            py = wy + h * (ty * iy + zs[1]) + hh * dy
+            pz = wz + h * (tz * iz + zs[2]) + hh * dz
+            ex, ey, ez = mx - px, my - py, mz - pz
+            zs[0] += h * dx + l2 * ex
+            zs[1] += h * dy + l2 * ey
+            zs[2] += h * dz + l2 * ez
+            zds[0] = dx + l3 * ex
+            zds[1] = dy + l3 * ey
+            zds[2] = dz + l3 * ez
+        nx, ny, nz = px + l1 * ex, py + l1 * ey, pz + l1 * ez
+        # A sum is finite only if every term is: one check instead of nine.
+        if not math.isfinite(nx + ny + nz + zs[0] + zs[1] + zs[2] + zds[0] + zds[1] + zds[2]):
             # A non-finite sample must not poison the observer for good.
-            self.reset(rate_meas_rad_s if all(math.isfinite(x) for x in rate_meas_rad_s) else ZERO3)
+            self.reset(rate_meas_rad_s if math.isfinite(mx + my + mz) else ZERO3)
         else:
-            self.rate_hat = (new_w[0], new_w[1], new_w[2])
+            self.rate_hat = (nx, ny, nz)
         return self.zeta_hat_nm
 
     def push_delivered(self, torque_nm: Vec3) -> None:

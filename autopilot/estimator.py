@@ -31,7 +31,8 @@ class EstimatorGains:
     gravity_m_s2: float = 9.81
 
 
-@dataclass(frozen=True, slots=True)
+# Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
+@dataclass(slots=True)
 class Estimate:
     q: Quat
     rate_rad_s: Vec3
@@ -95,10 +96,12 @@ class Estimator:
             self._initialised = True
         prev = self._prev_gyro if self._prev_gyro is not None else gyro_rad_s
         self._prev_gyro = gyro_rad_s
-        w = (0.5 * (prev[0] + gyro_rad_s[0]), 0.5 * (prev[1] + gyro_rad_s[1]), 0.5 * (prev[2] + gyro_rad_s[2]))
-        a_norm = norm(accel_m_s2)
+        gx, gy, gz = gyro_rad_s
+        w = (0.5 * (prev[0] + gx), 0.5 * (prev[1] + gy), 0.5 * (prev[2] + gz))
+        ax, ay, az = accel_m_s2
+        a_norm = math.sqrt(ax * ax + ay * ay + az * az)
         trusted = (abs(a_norm / g.gravity_m_s2 - 1.0) < g.accel_trust_band_g
-                   and norm(gyro_rad_s) < g.rate_gate_rad_s)
+                   and gx * gx + gy * gy + gz * gz < g.rate_gate_rad_s * g.rate_gate_rad_s)
         self.accel_trusted = trusted
         # A thrust-only accelerometer cannot tell tilt from horizontal
         # acceleration; after a maneuver, the fade-in keeps the correction from

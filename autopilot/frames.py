@@ -59,7 +59,9 @@ def norm(a: Vec3) -> float:
 
 
 def is_finite3(a: Vec3) -> bool:
-    return math.isfinite(a[0]) and math.isfinite(a[1]) and math.isfinite(a[2])
+    # A sum is finite only when every term is (inf - inf is NaN); huge finite values
+    # that overflow the sum are refused too, which is what callers want anyway.
+    return math.isfinite(a[0] + a[1] + a[2])
 
 
 def q_mul(p: Quat, q: Quat) -> Quat:
@@ -159,9 +161,26 @@ def q_integrate(q: Quat, w_body: Vec3, dt_s: float) -> Quat:
     """Exact exponential-map step for constant body rate: q (x) exp(1/2 w dt).
 
     Paper-notes eq 7: exact integration so a 720 deg flip ends where the
-    integral of omega_d says; renormalised to stop round-off drift.
+    integral of omega_d says; renormalised to stop round-off drift. Inlined
+    (exp, product, normalise): it runs twice per control step.
     """
-    return q_normalize(q_mul(q, q_exp((w_body[0] * dt_s, w_body[1] * dt_s, w_body[2] * dt_s))))
+    rx, ry, rz = w_body[0] * dt_s, w_body[1] * dt_s, w_body[2] * dt_s
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if not 1e-9 <= angle < 1e6:
+        return q_normalize(q_mul(q, q_exp((rx, ry, rz))))
+    half = 0.5 * angle
+    s = math.sin(half) / angle
+    ew, ex, ey, ez = math.cos(half), rx * s, ry * s, rz * s
+    pw, px, py, pz = q
+    w = pw * ew - px * ex - py * ey - pz * ez
+    x = pw * ex + px * ew + py * ez - pz * ey
+    y = pw * ey - px * ez + py * ew + pz * ex
+    z = pw * ez + px * ey - py * ex + pz * ew
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not n > 1e-12 or not math.isfinite(n):
+        return QUAT_IDENTITY
+    k = 1.0 / n
+    return (w * k, x * k, y * k, z * k)
 
 
 def q_from_axis_angle(axis: Vec3, angle_rad: float) -> Quat:

@@ -100,35 +100,48 @@ class MotorModel:
         if self._lead_gain == 1.0 or self.cfg.lead_tau_s != 0.0 or not lead:
             return (0.0, 0.0, 0.0, 0.0), (t, t, t, t)
         a = self._alpha
-        lo = tuple(t * (m * (1.0 - a)) ** 2 for m in self._speed)
-        hi = tuple(t * (m + a * (1.0 - m)) ** 2 for m in self._speed)
-        return lo, hi  # type: ignore[return-value]
+        b = 1.0 - a
+        m1, m2, m3, m4 = self._speed
+        lo = (t * (m1 * b) ** 2, t * (m2 * b) ** 2, t * (m3 * b) ** 2, t * (m4 * b) ** 2)
+        hi = (t * (m1 * b + a) ** 2, t * (m2 * b + a) ** 2, t * (m3 * b + a) ** 2, t * (m4 * b + a) ** 2)
+        return lo, hi
 
     def command(self, target_frac: Quad, dt_s: float, lead: bool = True) -> tuple[Quad, Quad, float]:
         """Motor command to send, and over the interval the rotors act next: their mean
         thrusts (N) and the yaw reaction torque of their acceleration (N m, body z)."""
         if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
-        m = self._speed
+        m1, m2, m3, m4 = self._speed
+        u1, u2, u3, u4 = target_frac
         g = self._lead_gain if lead else 1.0
         if g != 1.0:
-            cmd = tuple(min(1.0, max(0.0, mi + g * (ti - mi))) for mi, ti in zip(m, target_frac))
-        else:
-            cmd = target_frac
+            u1 = min(1.0, max(0.0, m1 + g * (u1 - m1)))
+            u2 = min(1.0, max(0.0, m2 + g * (u2 - m2)))
+            u3 = min(1.0, max(0.0, m3 + g * (u3 - m3)))
+            u4 = min(1.0, max(0.0, m4 + g * (u4 - m4)))
         a = self._alpha
-        new = tuple(mi + a * (ci - mi) for mi, ci in zip(m, cmd))
-        self._speed = new  # type: ignore[assignment]
-        # Instant rotors jump to the command, lagging ones move through the interval.
-        thrusts = self._thrusts(new, new) if self.cfg.tau_s <= 0.0 else self._thrusts(m, new)  # type: ignore[arg-type]
-        # The motor torque that spins a rotor up reacts on the body, along its
-        # drag torque's sign: J_r dOmega/dt, the plant's largest yaw transient.
-        # Instant rotors (tau = 0) are an idealisation without it, as in the plant.
-        k = self.cfg.rotor_inertia_kg_m2 * self.cfg.rotor_speed_max_rad_s / dt_s if self.cfg.tau_s > 0 else 0.0
-        react = k * sum(s * (b - a) for s, a, b in zip(self._yaw_signs, m, new))
+        n1, n2, n3, n4 = m1 + a * (u1 - m1), m2 + a * (u2 - m2), m3 + a * (u3 - m3), m4 + a * (u4 - m4)
+        self._speed = (n1, n2, n3, n4)
+        t = self._thrust_max_n
+        tau = self.cfg.tau_s
+        if tau <= 0.0:
+            # Instant rotors jump to the command; there is no spin-up reaction.
+            thrusts = (t * n1 * n1, t * n2 * n2, t * n3 * n3, t * n4 * n4)
+            react = 0.0
+        else:
+            # Lagging rotors move through the interval: mean of T_max m^2 along the way.
+            k3 = t / 3.0
+            thrusts = (k3 * (m1 * m1 + m1 * n1 + n1 * n1), k3 * (m2 * m2 + m2 * n2 + n2 * n2),
+                       k3 * (m3 * m3 + m3 * n3 + n3 * n3), k3 * (m4 * m4 + m4 * n4 + n4 * n4))
+            # The motor torque that spins a rotor up reacts on the body, along its drag
+            # torque's sign: J_r dOmega/dt, the plant's largest yaw transient.
+            s1, s2, s3, s4 = self._yaw_signs
+            k = self.cfg.rotor_inertia_kg_m2 * self.cfg.rotor_speed_max_rad_s / dt_s
+            react = k * (s1 * (n1 - m1) + s2 * (n2 - m2) + s3 * (n3 - m3) + s4 * (n4 - m4))
         if self._queue:
-            self._queue.append((thrusts, react))  # type: ignore[arg-type]
+            self._queue.append((thrusts, react))
             thrusts, react = self._queue.popleft()
-        return cmd, thrusts, react  # type: ignore[return-value]
+        return (u1, u2, u3, u4), thrusts, react
 
 
 def torque_from_thrusts(thrusts: Quad, positions: tuple[Vec3, Vec3, Vec3, Vec3], yaw_signs: Quad,

@@ -67,6 +67,12 @@ def cmd_offline(args: argparse.Namespace) -> int:
     from sitl.scenario import load_scenario
 
     scn = load_scenario(args.scenario)
+    if args.controller_config is not None:
+        import dataclasses
+
+        from autopilot.controller_config import load_controller_config
+
+        scn = dataclasses.replace(scn, controller=load_controller_config(args.controller_config))
     result = run_offline(scn, args.controller, args.rate, args.seed)
     metrics = result.metrics.as_dict()
     if args.record:
@@ -88,6 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     off = sub.add_parser("offline", help="plant + flight core in one process")
     off.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
     off.add_argument("--controller", choices=("adrc", "pid"), default="adrc")
+    off.add_argument("--controller-config", type=Path, default=None, help="override the scenario's controller YAML")
     off.add_argument("--rate", type=_positive_float, default=None, help="control rate, Hz")
     off.add_argument("--seed", type=_seed, default=None)
     off.add_argument("--json", action="store_true", help="one JSON object on stdout")

@@ -1,0 +1,1 @@
+"""Benchmarks (``make bench``): speed figures with their floors, printed as a table."""

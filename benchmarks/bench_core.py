@@ -1,0 +1,131 @@
+"""In-process costs: controller step, plant step, closed loop; floors: a bare pymavlink pack."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.core import ImuInput, RefKind, Setpoint, ThrustKind
+from autopilot.flip import FlipSpec
+from autopilot.maneuver import FlipRunner
+from autopilot.vehicle import load_vehicle
+from sitl import plant
+from sitl.offline import make_core, run_offline
+from sitl.scenario import load_scenario
+
+REPO = Path(__file__).resolve().parent.parent
+FLIP = REPO / "config" / "scenarios" / "double_flip_no_lag.yaml"
+
+
+@dataclass(frozen=True)
+class Row:
+    name: str
+    median: float
+    p99: float
+    unit: str
+    target: str = ""
+    floor: str = ""  # e.g. "x 2.3 of a pymavlink pack"
+
+
+def _pct(xs: list[float], q: float) -> float:
+    s = sorted(xs)
+    return s[min(len(s) - 1, int(q * len(s)))]
+
+
+def time_calls(fn, n: int) -> list[float]:  # type: ignore[no-untyped-def]
+    out = []
+    pc = time.perf_counter_ns
+    for _ in range(n):
+        t0 = pc()
+        fn()
+        out.append((pc() - t0) / 1000.0)
+    return out
+
+
+def bench_pack(n: int) -> list[float]:
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    msg = mavlink.MAVLink_hil_actuator_controls_message(123456, [0.5] * 16, 129, 1)
+    return time_calls(lambda: msg.pack(mav), n)
+
+
+def bench_controller(n: int) -> list[float]:
+    """FlightCore.step through a whole flip: estimator + reference + ESO + law + allocator + motor model."""
+    scn = load_scenario(REPO / "config" / "scenarios" / "paper_double_flip.yaml")
+    core = make_core(scn, "adrc")
+    dt = 1.0 / scn.rate_hz
+    imu = ImuInput((0.0, 0.0, 0.0), (0.0, 0.0, -9.81), 10.0)
+    core.estimator.update(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, dt)
+    core.reanchor(reset_controller=True)
+    sp = Setpoint(ref=RefKind.ATTITUDE, thrust=ThrustKind.ALTITUDE, z_sp_m=-10.0)
+    runner = FlipRunner(FlipSpec(), -10.0, core.estimator.q, 10.13)
+    samples: list[float] = []
+    pc = time.perf_counter_ns
+    k = 0
+    while len(samples) < n:
+        if k % 1000 == 0:
+            runner = FlipRunner(FlipSpec(), -10.0, core.estimator.q, 10.13)
+        runner.setpoint(sp)
+        w = sp.rate_rad_s
+        imu = ImuInput((w[0], w[1], w[2]), (0.0, 0.0, -9.81), 10.0)
+        t0 = pc()
+        core.step(imu, sp, dt)
+        samples.append((pc() - t0) / 1000.0)
+        runner.advance(dt)
+        k += 1
+    return samples
+
+
+def bench_plant(n: int) -> list[float]:
+    v = load_vehicle(REPO / "config" / "vehicle.yaml")
+    s = plant.hover_state(v, 10.0)
+    u = plant.hover_command(v)
+    cmd = (u, u * 1.01, u, u * 0.99)
+    out = []
+    pc = time.perf_counter_ns
+    for _ in range(n):
+        t0 = pc()
+        s = plant.step(v, s, cmd, (0.0, 0.0, 0.0), 0.002, 4)
+        out.append((pc() - t0) / 1000.0)
+    return out
+
+
+def bench_closed_loop(reps: int) -> list[float]:
+    """Steps per second of the in-process loop (plant 4 sub-steps + sensors + core + record) at 500 Hz."""
+    scn = load_scenario(FLIP)
+    rates = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        res = run_offline(scn, "adrc")
+        rates.append(len(res.record) / (time.perf_counter() - t0))
+    return rates
+
+
+def run(quick: bool = False) -> list[Row]:
+    n = 5000 if quick else 40000
+    pack = bench_pack(n)
+    pack_med = statistics.median(pack)
+    ctrl = bench_controller(n)
+    pl = bench_plant(n // 2)
+    loop = bench_closed_loop(2 if quick else 6)
+    return [
+        Row("pymavlink pack HIL_ACTUATOR_CONTROLS (floor)", pack_med, _pct(pack, 0.99), "us"),
+        Row("controller step (est+ref+ESO+law+alloc)", statistics.median(ctrl), _pct(ctrl, 0.99), "us",
+            "<= 15 us median", f"x {statistics.median(ctrl) / pack_med:.1f} pack"),
+        Row("plant step (RK4, 4 sub-steps)", statistics.median(pl), _pct(pl, 0.99), "us", "",
+            f"x {statistics.median(pl) / pack_med:.1f} pack"),
+        Row("closed loop in-process, 500 Hz", statistics.median(loop), min(loop), "steps/s",
+            ">= 10,000 steps/s", f"{statistics.median(loop) / 500:.0f}x real time"),
+    ]
+
+
+def format_rows(rows: list[Row]) -> str:
+    lines = [f"{'benchmark':<48} {'median':>10} {'p99/worst':>10} {'unit':<8} {'target':<18} vs floor",
+             "-" * 112]
+    for r in rows:
+        lines.append(f"{r.name:<48} {r.median:>10.1f} {r.p99:>10.1f} {r.unit:<8} {r.target:<18} {r.floor}")
+    lines.append("(steps/s rows: the 'p99/worst' column is the slowest repetition)")
+    return "\n".join(lines)

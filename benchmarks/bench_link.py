@@ -1,0 +1,132 @@
+"""Over-UDP costs: lockstep SITL + daemon throughput and latency, beside the raw UDP and codec floors."""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot import mavlink_fast
+from benchmarks.bench_core import Row, _pct, time_calls
+
+REPO = Path(__file__).resolve().parent.parent
+M = mavlink
+ECHO = ("import socket,sys\ns=socket.socket(socket.AF_INET,socket.SOCK_DGRAM);s.bind(('127.0.0.1',0))\n"
+        "print(s.getsockname()[1],flush=True)\n"
+        "while True:\n d,a=s.recvfrom(2048)\n if d==b'q': break\n s.sendto(d,a)\n")
+
+
+def _env() -> dict[str, str]:
+    e = dict(os.environ)
+    e["PYTHONPATH"] = str(REPO) + os.pathsep + e.get("PYTHONPATH", "")
+    return e
+
+
+def udp_round_trip(n: int) -> list[float]:
+    """Blocking-socket ping-pong with a second process: the floor under any lockstep step."""
+    p = subprocess.Popen([sys.executable, "-c", ECHO], stdout=subprocess.PIPE)
+    try:
+        assert p.stdout is not None
+        port = int(p.stdout.readline())
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.settimeout(5.0)
+        frame = b"x" * 60
+        out = []
+        for _ in range(n):
+            t0 = time.perf_counter_ns()
+            s.sendto(frame, ("127.0.0.1", port))
+            s.recvfrom(2048)
+            out.append((time.perf_counter_ns() - t0) / 1000.0)
+        s.sendto(b"q", ("127.0.0.1", port))
+        s.close()
+        return out
+    finally:
+        p.wait(5)
+        p.stdout.close() if p.stdout else None
+
+
+def codec_costs(n: int) -> tuple[list[float], list[float]]:
+    mav = M.MAVLink(None, srcSystem=1, srcComponent=51)
+    frame = M.MAVLink_hil_sensor_message(123456, 0.1, 0.2, -9.8, 0.01, 0.02, 0.03, 0.2, 0.0, 0.4, 1013.0, 0.0, 10.0,
+                                         15.0, 0x1BFF, 0).pack(mav)
+    parser = M.MAVLink(None)
+    return (time_calls(lambda: parser.parse_buffer(frame), n),
+            time_calls(lambda: mavlink_fast.decode_hil_sensor(frame), n))
+
+
+def _fresh_attitude(gcs: object) -> tuple[object, float]:
+    """The newest ATTITUDE (vehicle time) and the wall time it arrived: drain what queued up."""
+    while gcs.recv_match(blocking=False) is not None:  # type: ignore[attr-defined]
+        pass
+    m = gcs.recv_match(type="ATTITUDE", blocking=True, timeout=10)  # type: ignore[attr-defined]
+    return m, time.monotonic()
+
+
+def lockstep_flight(hover_s: float) -> tuple[float, dict[str, float]]:
+    """SITL (lockstep, speed 0) + daemon + a pymavlink GCS: arm, take off, hover; steps/s while flying."""
+    tmp = Path(tempfile.mkdtemp(prefix="bench_"))
+    sitl = subprocess.Popen([sys.executable, "-m", "sitl", "serve", "--port", "0", "--speed", "0"], cwd=REPO,
+                            env=_env(), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    procs = [sitl]
+    try:
+        assert sitl.stdout is not None
+        sim_port = int(sitl.stdout.readline().decode().rsplit(":", 1)[1])
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            s.bind(("127.0.0.1", 0))
+            gcs_port = s.getsockname()[1]
+        gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
+        procs.append(subprocess.Popen(
+            [sys.executable, "-m", "autopilot", "--sim-port", str(sim_port), "--gcs-port", str(gcs_port),
+             "--api-port", "1", "--log-dir", str(tmp)], cwd=REPO, env=_env(), stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL))
+        while True:
+            hb = gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=30)
+            if hb is None:
+                raise RuntimeError("no vehicle")
+            if hb.get_srcComponent() == 1 and hb.system_status != M.MAV_STATE_BOOT:
+                break
+        gcs.mav.command_long_send(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+        gcs.mav.command_long_send(1, 1, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 5.0)
+        while True:
+            m = gcs.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=30)
+            if m is None or m.z < -4.8:
+                break
+        a, w0 = _fresh_attitude(gcs)
+        time.sleep(hover_s)
+        b, w1 = _fresh_attitude(gcs)
+        steps_per_s = (b.time_boot_ms - a.time_boot_ms) / 1000.0 * 500.0 / (w1 - w0)
+        gcs.close()
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+            p.wait(10)
+        if sitl.stdout:
+            sitl.stdout.close()
+    stats = json.loads((tmp / "latency.json").read_text())
+    return steps_per_s, stats
+
+
+def run(quick: bool = False) -> list[Row]:
+    n = 2000 if quick else 10000
+    rtt = udp_round_trip(n)
+    slow, fast = codec_costs(n)
+    rate, lat = lockstep_flight(2.0 if quick else 6.0)
+    rtt_med = statistics.median(rtt)
+    return [
+        Row("UDP round trip, 2 processes (floor)", rtt_med, _pct(rtt, 0.99), "us"),
+        Row("pymavlink parse HIL_SENSOR", statistics.median(slow), _pct(slow, 0.99), "us"),
+        Row("struct decode HIL_SENSOR (mavlink_fast)", statistics.median(fast), _pct(fast, 0.99), "us"),
+        Row("lockstep SITL+daemon over UDP, flying", rate, rate, "steps/s", ">= 4,000 steps/s",
+            f"{rate / 500:.1f}x real time; floor {1e6 / rtt_med:.0f}/s (RTT)"),
+        Row("daemon IMU-in -> actuator-out latency", lat["median_us"], lat["p99_us"], "us",
+            "<= 100 / 400 us", f"x {lat['median_us'] / rtt_med:.2f} RTT"),
+    ]
