@@ -117,12 +117,14 @@ class Allocator:
         ys = tz / (4.0 * self._km) if self._km > 0 else 0.0
         s1, s2, s3, s4 = self._yaw
         k = 1.0
-        for base, y, lo_i, hi_i in ((c + r1, s1 * ys, l1, h1), (c + r2, s2 * ys, l2, h2),
-                                    (c + r3, s3 * ys, l3, h3), (c + r4, s4 * ys, l4, h4)):
-            if y > 0.0 and base + y > hi_i:
-                k = min(k, (hi_i - base) / y)
-            elif y < 0.0 and base + y < lo_i:
-                k = min(k, (lo_i - base) / y)
+        b1, b2, b3, b4 = c + r1, c + r2, c + r3, c + r4
+        y1, y2, y3, y4 = s1 * ys, s2 * ys, s3 * ys, s4 * ys
+        if not (l1 <= b1 + y1 <= h1 and l2 <= b2 + y2 <= h2 and l3 <= b3 + y3 <= h3 and l4 <= b4 + y4 <= h4):
+            for base, y, lo_i, hi_i in ((b1, y1, l1, h1), (b2, y2, l2, h2), (b3, y3, l3, h3), (b4, y4, l4, h4)):
+                if y > 0.0 and base + y > hi_i:
+                    k = min(k, (hi_i - base) / y)
+                elif y < 0.0 and base + y < lo_i:
+                    k = min(k, (lo_i - base) / y)
         if k < 1.0:
             saturated = True
             k = k if k > 0.0 else 0.0

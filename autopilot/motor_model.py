@@ -146,10 +146,10 @@ class MotorModel:
 
 def torque_from_thrusts(thrusts: Quad, positions: tuple[Vec3, Vec3, Vec3, Vec3], yaw_signs: Quad,
                         torque_coef_m: float) -> Vec3:
-    """Body torque of four rotor thrusts: r_i x (-T_i e3) and the drag torques."""
-    tx = ty = tz = 0.0
-    for p, s, t in zip(positions, yaw_signs, thrusts):
-        tx -= p[1] * t
-        ty += p[0] * t
-        tz += s * torque_coef_m * t
-    return (tx, ty, tz)
+    """Body torque of four rotor thrusts: r_i x (-T_i e3) and the drag torques (unrolled)."""
+    t1, t2, t3, t4 = thrusts
+    p1, p2, p3, p4 = positions
+    s1, s2, s3, s4 = yaw_signs
+    return (-(p1[1] * t1 + p2[1] * t2 + p3[1] * t3 + p4[1] * t4),
+            p1[0] * t1 + p2[0] * t2 + p3[0] * t3 + p4[0] * t4,
+            torque_coef_m * (s1 * t1 + s2 * t2 + s3 * t3 + s4 * t4))
