@@ -11,6 +11,7 @@ from pathlib import Path
 from autopilot.config_schema import ConfigError
 from autopilot.controller_config import load_controller_config
 from autopilot.daemon import Daemon, DaemonConfig
+from autopilot.signing import SigningKeyError, load_key
 from autopilot.vehicle import load_vehicle
 
 REPO = Path(__file__).resolve().parent.parent
@@ -26,6 +27,16 @@ def port(text: str) -> int:
     return v
 
 
+def sysid_list(text: str) -> frozenset[int]:
+    try:
+        ids = frozenset(int(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of system ids: {text!r}") from None
+    if not ids or not all(1 <= i <= 255 for i in ids):
+        raise argparse.ArgumentTypeError(f"system ids must be 1..255: {text!r}")
+    return ids
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m autopilot", description="ADRC acrobatic autopilot daemon (MAVLink/UDP)")
     p.add_argument("--sim-port", type=port, default=4560, help="SITL plant port on 127.0.0.1 (default 4560)")
@@ -36,6 +47,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the controller's vehicle model YAML")
     p.add_argument("--log-dir", type=Path, default=Path("logs"), help="tlogs, flight record, params (default ./logs)")
     p.add_argument("--params", type=Path, default=None, help="parameter file (default <log-dir>/params.yaml)")
+    p.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
+                   help="MAVLink 2 signing key (32 raw bytes or 64 hex digits, mode 0600): GCS/API state changes "
+                        "must be signed, everything sent is signed")
+    p.add_argument("--gcs-sysids", type=sysid_list, default=None, metavar="ID,...",
+                   help="only these ground-station system ids may change state (e.g. 255,254; default any)")
     p.add_argument("-v", "--verbose", action="store_true")
     return p
 
@@ -45,10 +61,12 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
+        key = load_key(args.signing_key) if args.signing_key is not None else None
         cfg = DaemonConfig(sim_port=args.sim_port, gcs_port=args.gcs_port, api_port=args.api_port,
                            log_dir=args.log_dir, params_file=args.params,
-                           controller=load_controller_config(args.config), vehicle=load_vehicle(args.vehicle))
-    except ConfigError as exc:
+                           controller=load_controller_config(args.config), vehicle=load_vehicle(args.vehicle),
+                           signing_key=key, gcs_sysids=args.gcs_sysids)
+    except (ConfigError, SigningKeyError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     try:

@@ -13,6 +13,7 @@ import asyncio
 import logging
 import signal
 import time
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,8 +21,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander import Commander
-from autopilot.commander_config import (altitude_gains, commander_config, controller_config, controller_kind,
-                                        retune_core)
+from autopilot.commander_config import altitude_gains, commander_config, controller_config, controller_kind
 from autopilot.controller_config import ControllerConfig, build_core
 from autopilot.flight_log import FlightLog
 from autopilot.gcs_handler import COMPONENT_ID, SYSTEM_ID, GcsHandler, statustext
@@ -29,6 +29,9 @@ from autopilot.link import MavLink, UdpTransport, open_udp
 from autopilot.param_defs import PARAM_DEFS
 from autopilot.param_service import ParamService
 from autopilot.params import ParamRegistry
+from autopilot.link_stats import write_link_stats
+from autopilot.param_apply import apply_param_changes
+from autopilot.signing import SigningGate
 from autopilot.sim_step import SimStepper
 from autopilot.telemetry import Schedule, TelemetryBuilder
 from autopilot.vehicle import Vehicle
@@ -39,6 +42,11 @@ TICK_S = 0.005
 STATE_COMMANDS = frozenset({M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_NAV_TAKEOFF,
                             M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_LOITER_UNLIM})
 FLUSH_S = 1.0
+BULK_REPLY = 8  # replies longer than this are paced through the outbox
+OUTBOX_MAX = 4096  # a flood of list requests drops the oldest queued replies
+STALL_S = 0.25  # a tick this late means the daemon itself lost the CPU
+REFUSAL_TEXT_PERIOD_S = 2.0  # at most one STATUSTEXT per this about refused (unsigned...) messages
+LINK_IDS = {"gcs": 1, "api": 2}  # MAVLink 2 signing link ids of our outgoing streams
 
 
 @dataclass(frozen=True)
@@ -51,6 +59,8 @@ class DaemonConfig:
     params_file: Path | None = None
     controller: ControllerConfig = ControllerConfig()
     vehicle: Vehicle = Vehicle()
+    signing_key: bytes | None = None  # MAVLink 2 signing on the GCS and API links (autopilot/signing.py)
+    gcs_sysids: frozenset[int] | None = None  # only these system ids may change state (None = any)
 
 
 class Daemon:
@@ -60,8 +70,13 @@ class Daemon:
         self.params = ParamRegistry(PARAM_DEFS)
         cfg.log_dir.mkdir(parents=True, exist_ok=True)
         self.params_path = cfg.params_file or cfg.log_dir / "params.yaml"
-        for warning in self.params.load(self.params_path):
+        warnings = self.params.load(self.params_path)
+        for warning in warnings:
             log.warning("params: %s", warning)
+        # Said once on the links at start-up as well (whoever listens then), not only in the log.
+        self._startup_texts = (["Params file corrupt: moved aside, defaults used"] if any(
+            "corrupt" in w for w in warnings) else [f"Params: {len(warnings)} load warning(s), see log"] if warnings
+            else [])
         self.params.take_changes()
         rate = cfg.controller.rate_hz
         core = build_core(controller_kind(self.params), cfg.vehicle, controller_config(self.params, cfg.controller),
@@ -76,13 +91,24 @@ class Daemon:
         self.flight_log = FlightLog(cfg.log_dir / "flight_record.csv")
         self.links: dict[str, MavLink] = {
             name: MavLink(name, SYSTEM_ID, COMPONENT_ID, cfg.log_dir / f"{name}.tlog") for name in ("sim", "gcs", "api")}
+        if cfg.signing_key is not None:
+            for name, link_id in LINK_IDS.items():
+                self.links[name].enable_signing(cfg.signing_key, link_id)
+        self.gate = SigningGate(cfg.signing_key is not None, cfg.gcs_sysids)
+        if self.gate.active:
+            log.info("GCS/API links: signing %s, system ids %s", "on" if self.gate.signed else "off",
+                     sorted(cfg.gcs_sysids) if cfg.gcs_sysids else "any")
+        self._last_refusal_text = -1e9
+        self._outbox: deque[Any] = deque(maxlen=OUTBOX_MAX)
+        self._outbox_dropped = 0
         self.schedules = {"gcs": Schedule(), "api": Schedule()}
         self.transports: dict[str, UdpTransport] = {}
         self.stepper: SimStepper | None = None
 
     # -- glue callbacks -----------------------------------------------------------
     def _comm_counts(self) -> tuple[int, int]:
-        rejected = sum(link.rejected for link in self.links.values()) + self.handler.counters.setpoints_rejected
+        rejected = (sum(link.rejected for link in self.links.values()) + self.handler.counters.setpoints_rejected
+                    + self.gate.refused_total)
         return rejected, sum(link.received for link in self.links.values())
 
     def _params_changed(self) -> None:
@@ -93,20 +119,7 @@ class Daemon:
         if self.params.version == self._applied_version:
             return
         self._applied_version = self.params.version
-        changed = self.params.take_changes()
-        cfg = self.cfg
-        cc = controller_config(self.params, cfg.controller)
-        kind = controller_kind(self.params)
-        c = self.commander
-        if not retune_core(c.core, cc, altitude_gains(self.params), kind):
-            q, z, vz = c.core.estimator.q, c.core.estimator.z_m, c.core.estimator.vz_m_s
-            est = c.core.estimator
-            c.core = build_core(kind, cfg.vehicle, cc, altitude_gains(self.params))
-            c.core.estimator = est
-            c.core.reanchor(reset_controller=True)
-            log.info("rate controller switched to %s (q %s, z %.2f, vz %.2f)", kind, q, z, vz)
-        c.cfg = commander_config(self.params, cfg.vehicle, cfg.controller.rate_hz)
-        log.info("parameters applied: %s", ", ".join(changed))
+        apply_param_changes(self.params, self.commander, self.cfg.controller, self.cfg.vehicle)
 
     def broadcast(self, msg: Any) -> None:
         for name in ("gcs", "api"):
@@ -118,13 +131,18 @@ class Daemon:
         link = self.links[name]
         tr = self.transports[name]
         for msg in link.parse(data):
+            if self.gate.active and not self._admit(name, msg):
+                continue
             replies = self.handler.handle(msg, self.schedules[name])
             state_changed = False
+            bulk = len(replies) > BULK_REPLY
             for reply, to in replies:
                 if reply.get_type() == "COMMAND_ACK" or to is not None:
                     tr.send(reply, to or addr)
                     state_changed |= (reply.get_type() == "COMMAND_ACK" and reply.result == M.MAV_RESULT_ACCEPTED
                                       and reply.command in STATE_COMMANDS)
+                elif bulk:
+                    self._queue(reply)
                 else:
                     self.broadcast(reply)
             if state_changed:
@@ -132,15 +150,56 @@ class Daemon:
                 # second for the next one makes MAVSDK drop offboard and scripts lag.
                 self.broadcast(self.telemetry.heartbeat())
 
+    def _queue(self, msg: Any) -> None:
+        """A bulk reply (a parameter list: ~90 messages to every peer) goes out one message per event-loop
+        pass, so an IMU sample arriving meanwhile waits for one send, not for all of them."""
+        if len(self._outbox) == OUTBOX_MAX:
+            self._outbox_dropped += 1
+        self._outbox.append(msg)
+        if len(self._outbox) == 1:
+            asyncio.get_running_loop().call_soon(self._drain_outbox)
+
+    def _drain_outbox(self) -> None:
+        if self._outbox:
+            self.broadcast(self._outbox.popleft())
+        if self._outbox:
+            asyncio.get_running_loop().call_soon(self._drain_outbox)
+
+    def _admit(self, name: str, msg: Any) -> bool:
+        why = self.gate.check(msg)
+        if not why or why == "ignore":
+            return not why
+        now = time.monotonic()
+        if now - self._last_refusal_text >= REFUSAL_TEXT_PERIOD_S:
+            self._last_refusal_text = now
+            text = f"Refused {msg.get_type()} from {msg.get_srcSystem()}: {why}"
+            log.warning("%s link: %s (%d refused so far: %s)", name, text, self.gate.refused_total,
+                        dict(self.gate.refused))
+            self.broadcast(statustext(M.MAV_SEVERITY_WARNING, text))
+        return False
+
     # -- tasks ------------------------------------------------------------------
     async def _tick(self) -> None:
         last_flush = time.monotonic()
         last_sim_hb = 0.0
+        last_tick = time.monotonic()
+        for text in self._startup_texts:
+            self.broadcast(statustext(M.MAV_SEVERITY_WARNING, text))
         while not self.stop.is_set():
             now = time.monotonic()
-            self.commander.check_links(now)
+            if now - last_tick > STALL_S:
+                # We were not scheduled: the links' silence is ours, not theirs. Let the datagrams that
+                # queued up meanwhile be read before any watchdog judges the links.
+                log.warning("daemon loop stalled %.0f ms; link watchdogs wait one tick", (now - last_tick) * 1e3)
+            else:
+                self.commander.check_links(now)
+            last_tick = now
             for ev in self.commander.drain_events():
                 self.broadcast(statustext(int(ev.severity), ev.text))
+            imu_text = self.stepper.imu_watch.report(now) if self.stepper is not None else None
+            if imu_text is not None:
+                log.warning("%s", imu_text)
+                self.broadcast(statustext(M.MAV_SEVERITY_WARNING, imu_text))
             for name, sched in self.schedules.items():
                 tr = self.transports[name]
                 for mid in sched.due(now):
@@ -224,6 +283,7 @@ class Daemon:
                 log.error("could not save parameters: %s", exc)
         if self.stepper is not None:
             self.stepper.write_stats(self.cfg.log_dir / "latency.json")
+        write_link_stats(self, self.cfg.log_dir / "links.json")
         self.flush_logs()
         for link in self.links.values():
             link.close()

@@ -30,7 +30,8 @@ COLUMNS = ("t_s", "mode", "armed", "phase", "gx", "gy", "gz", "wdx", "wdy", "wdz
            "tcx", "tcy", "tcz", "tdx", "tdy", "tdz", "m1", "m2", "m3", "m4", "ze", "vze", "thrust_n")
 
 
-ROW_FORMAT = ",".join(["%.7g"] * len(COLUMNS)) + "\n"
+# mode is PX4's custom_mode, an exact integer up to 2^32 (%.7g would round it); armed/phase are small ints.
+ROW_FORMAT = ",".join(["%.7g", "%d", "%d", "%d"] + ["%.7g"] * (len(COLUMNS) - 4)) + "\n"
 
 
 class FlightLog:

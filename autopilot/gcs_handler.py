@@ -36,6 +36,7 @@ SYSTEM_ID = 1
 COMPONENT_ID = 1
 MAX_SETPOINT_RATE_RAD_S = 50.0
 Reply = tuple[Any, "tuple[str, int] | None"]  # message, destination (None = every peer)
+_TIMESYNC_HAS_TARGET = "target_system" in M.MAVLink_timesync_message.fieldnames
 
 
 @dataclass
@@ -97,8 +98,9 @@ class GcsHandler:
             return []
         if t == "TIMESYNC":
             if msg.tc1 == 0:
-                return [(M.MAVLink_timesync_message(int(wall * 1e9), msg.ts1, msg.get_srcSystem(),
-                                                    msg.get_srcComponent()), None)]
+                # TIMESYNC's target fields are an extension some pymavlink dialects lack (2.4.50's does).
+                target = (msg.get_srcSystem(), msg.get_srcComponent()) if _TIMESYNC_HAS_TARGET else ()
+                return [(M.MAVLink_timesync_message(int(wall * 1e9), msg.ts1, *target), None)]
             return []
         return []
 

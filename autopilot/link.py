@@ -3,29 +3,44 @@
 The daemon binds an ephemeral local port, sends to the configured remote
 (127.0.0.1:<port>, PX4's habit) and answers whoever talks back: every peer
 heard in the last ``PEER_TTL_S`` gets what the link sends, so several ground
-stations can share a port. Every datagram in and out is appended to a
+stations can share a port. Every valid frame in and out is appended to a
 ``.tlog`` (pymavlink's format: 8-byte big-endian microseconds, then the raw
-frame), readable by mavlogdump.py and MAVExplorer.
+frame), readable by mavlogdump.py and MAVExplorer; garbage is not logged, as
+it would desynchronise a reader (the format has no record length).
 
 Parsing never raises out of ``parse``: malformed input is counted in
-``rejected`` (reported as SYS_STATUS errors_comm) and logged at a bounded rate.
+``rejected`` (reported as SYS_STATUS errors_comm), by reason in ``reasons``,
+and logged at a bounded rate. Each datagram is parsed from a clean parser
+buffer: a truncated frame is rejected, never merged with the next datagram
+(which may come from another peer). Datagrams over ``MAX_DATAGRAM_BYTES`` are
+rejected unparsed, and at most ``MAX_PEERS`` addresses get telemetry at once.
+With ``enable_signing`` the link signs what it sends and verifies what it
+parses (autopilot/signing.py); the parser object is kept for the life of the
+link, because it holds the per-stream replay timestamps.
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
+import re
 import struct
 import time
+from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.signing import SignedMAVLink
+
 log = logging.getLogger(__name__)
 
 PEER_TTL_S = 10.0
+MAX_PEERS = 32
+MAX_DATAGRAM_BYTES = 2048  # a MAVLink 2 frame is at most 280 bytes
+_REASON_END = re.compile(r"[0-9.<:'(]")  # pymavlink's reasons end in numbers: keep the kind
 Addr = tuple[str, int]
 
 
@@ -45,12 +60,22 @@ class MavLink:
         self.mav.robust_parsing = True
         self._parser = mavlink.MAVLink(_Sink(), srcSystem=system_id, srcComponent=component_id)
         self._parser.robust_parsing = True
+        self.signed = False
         self.received = 0
         self.rejected = 0
+        self.reasons: Counter[str] = Counter()
         self.sent = 0
         self._last_reject_log = -1e9
         self._tlog: IO[bytes] | None = tlog_path.open("ab") if tlog_path is not None else None
         self._tlog_dirty = False
+
+    def enable_signing(self, key: bytes, link_id: int) -> None:
+        """Sign every frame sent on this link; parse with signature checks (the policy is the caller's)."""
+        sysid, compid = self.mav.srcSystem, self.mav.srcComponent
+        self.mav = SignedMAVLink(_Sink(), key, link_id, srcSystem=sysid, srcComponent=compid)
+        self._parser = SignedMAVLink(_Sink(), key, link_id, sign_outgoing=False, srcSystem=sysid,
+                                     srcComponent=compid)
+        self.signed = True
 
     # -- tlog -----------------------------------------------------------------
     def _log_frame(self, data: bytes) -> None:
@@ -71,34 +96,48 @@ class MavLink:
 
     # -- parsing ----------------------------------------------------------------
     def parse(self, data: bytes) -> list[Any]:
-        """All valid messages in a datagram; garbage is counted, never raised."""
-        self._log_frame(data)
+        """All valid messages in a datagram (each logged to the tlog); garbage is counted, never raised."""
+        if len(data) > MAX_DATAGRAM_BYTES:
+            self.reject("oversized datagram")
+            return []
+        p = self._parser
+        if self.signed:
+            p.stamp()
+        before = self.rejected
         try:
-            msgs = self._parser.parse_buffer(data) or []
+            msgs = p.parse_buffer(data) or []
         except Exception as exc:  # pymavlink raises a zoo of types on hostile bytes
             self.reject(f"unparseable datagram ({type(exc).__name__})")
-            self._parser = mavlink.MAVLink(_Sink(), srcSystem=self.mav.srcSystem, srcComponent=self.mav.srcComponent)
-            self._parser.robust_parsing = True
-            return []
+            msgs = []
+        if p.buf_len() > 0:
+            self.reject("truncated frame")
+        # A datagram is a whole number of frames: never carry a fragment over to the next one.
+        p.buf, p.buf_index, p.expected_length, p.have_prefix_error = bytearray(), 0, mavlink.HEADER_LEN_V1 + 2, False
         good = []
         for m in msgs:
             if m.get_type() == "BAD_DATA":
-                self.reject("bad frame")
+                self.reject("bad frame: " + _REASON_END.split(str(m.reason), 1)[0].strip())
             else:
                 good.append(m)
+                self._log_frame(m.get_msgbuf())
         self.received += len(good)
-        if not msgs and data:
+        if not good and data and self.rejected == before:
             self.reject("no frame in datagram")
         return good
 
-    def reject(self, why: str) -> None:
+    def reject(self, why: str, detail: str = "") -> None:
+        """Count one rejected frame under ``why`` (a fixed category); ``detail`` only goes to the log."""
         self.rejected += 1
+        self.reasons[why] += 1
         now = time.monotonic()
         if now - self._last_reject_log > 1.0:
             self._last_reject_log = now
-            log.warning("%s link: rejected input: %s (%d so far)", self.name, why, self.rejected)
+            log.warning("%s link: rejected input: %s%s (%d so far)", self.name, why, f" ({detail})" if detail else "",
+                        self.rejected)
 
     def pack(self, msg: Any) -> bytes:
+        if self.signed:
+            self.mav.stamp()
         data: bytes = msg.pack(self.mav)
         self.mav.seq = (self.mav.seq + 1) % 256
         return data
@@ -120,7 +159,9 @@ class UdpTransport(asyncio.DatagramProtocol):
         self.transport = transport  # type: ignore[assignment]
 
     def datagram_received(self, data: bytes, addr: Addr) -> None:
-        self.peers[addr] = self._clock()
+        now = self._clock()
+        if addr in self.peers or len(self.peers) < MAX_PEERS or self._prune(now):
+            self.peers[addr] = now
         try:
             self._on_datagram(data, addr)
         except Exception:  # a handler bug must not take the link (or the daemon) down
@@ -131,10 +172,14 @@ class UdpTransport(asyncio.DatagramProtocol):
         # ICMP port unreachable when nobody listens yet: normal before a GCS starts.
         log.debug("%s link: %s", self.link.name, exc)
 
-    def targets(self) -> list[Addr]:
-        now = self._clock()
+    def _prune(self, now: float) -> bool:
+        """Forget peers silent for PEER_TTL_S; True if there is room for a new one."""
         for a in [a for a, t in self.peers.items() if now - t > PEER_TTL_S]:
             del self.peers[a]
+        return len(self.peers) < MAX_PEERS
+
+    def targets(self) -> list[Addr]:
+        self._prune(self._clock())
         if self.peers:
             return list(self.peers)
         return [self.default_remote] if self.default_remote is not None else []

@@ -21,6 +21,7 @@ from autopilot import mavlink_fast
 from autopilot.commander import Commander
 from autopilot.core import ImuInput
 from autopilot.flight_log import FlightLog
+from autopilot.imu_watch import ImuWatch, Verdict
 from autopilot.gcs_handler import COMPONENT_ID, SYSTEM_ID
 from autopilot.link import MavLink, UdpTransport
 
@@ -61,6 +62,7 @@ class SimStepper:
         self._peer_seen = -1e9
         self._last_frame: bytes | None = None
         self.duplicates = 0
+        self.imu_watch = ImuWatch(commander.cfg.dt_nominal_s)
 
     def on_datagram(self, data: bytes, addr: tuple[str, int]) -> None:
         t0 = time.perf_counter_ns()
@@ -73,18 +75,22 @@ class SimStepper:
             # unless our plant has gone silent (restarted on a new port).
             quiet = time.monotonic() - self._peer_seen > self.cmd.cfg.sim_loss_s
             if self.peer is not None and not quiet:
-                self.link.reject(f"HIL_SENSOR from {addr[0]}:{addr[1]}, not the plant")
+                self.link.reject("HIL_SENSOR not from the plant", f"{addr[0]}:{addr[1]}")
                 return
             log.info("sim peer %s:%d", addr[0], addr[1])
             self.peer = addr
-        self._peer_seen = time.monotonic()
+        self._peer_seen = now = time.monotonic()
         self.link._log_frame(data)
         self.link.received += 1
-        if hs.time_usec == self._last_time_usec and self._last_frame is not None:
+        verdict = self.imu_watch.classify(hs.time_usec, now, self.cmd.cfg.imu_loss_s)
+        if verdict is Verdict.RESENT and self._last_frame is not None:
             # The plant resent a sample (our answer was late or lost): answer again, don't step.
             self.duplicates += 1
             if self.transport is not None:
                 self.transport.send_bytes(self._last_frame, addr)
+            return
+        if verdict is Verdict.STALE:  # reordered on the way: older than what we stepped, drop it
+            self.link.reject("out-of-order HIL_SENSOR")
             return
         self._last_time_usec = hs.time_usec
         self.step(hs, addr, t0)

@@ -29,12 +29,12 @@ RAY_MISSING_EXIT = 3
 class Progress:
     """A plain-text progress bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise."""
 
-    def __init__(self, label: str, stream: TextIO = sys.stderr, width: int = 30) -> None:
-        self.label, self.stream, self.width = label, stream, width
+    def __init__(self, label: str, stream: TextIO | None = None, width: int = 30) -> None:
+        self.label, self.stream, self.width = label, stream if stream is not None else sys.stderr, width
         self.t0 = time.perf_counter()
         self._last_draw = 0.0
         self._last_decile = -1
-        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
 
     def __call__(self, done: int, total: int) -> None:
         now = time.perf_counter()

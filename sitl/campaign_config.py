@@ -128,8 +128,15 @@ def load_campaign(path: str | Path) -> CampaignScenario:
         if not noise_file.is_file():
             raise ConfigError(f"{path}: campaign.noise_vehicle: file not found: {noise_file}")
         noise = load_vehicle(noise_file).noise
-    digest = hashlib.sha256(text.encode() + json.dumps(dataclasses.asdict(ranges), sort_keys=True).encode())
-    return CampaignScenario(scn, ranges, noise, digest.hexdigest()[:16])
+    return CampaignScenario(scn, ranges, noise, fingerprint(scn, ranges, noise))
+
+
+def fingerprint(scn: Scenario, ranges: CampaignRanges, noise: SensorNoise) -> str:
+    """A digest of everything that decides a run's outcome (parsed values, so comments do not count)."""
+    parts = {"spec": scn.spec, "vehicle": scn.vehicle, "model": scn.model, "controller": scn.controller,
+             "ranges": dataclasses.replace(ranges, noise_vehicle=None), "noise": noise}  # the levels, not the path
+    text = json.dumps({k: dataclasses.asdict(v) for k, v in parts.items()}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def run_seed(campaign_seed: int, index: int) -> int:

@@ -15,10 +15,13 @@ import dataclasses
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from autopilot.config_schema import ConfigError, load_yaml, spec
-from sitl.offline import OfflineResult, run_offline
-from sitl.scenario import Scenario, load_scenario
+
+if TYPE_CHECKING:  # the flight code loads only when a matrix is flown, not for `python -m sitl --help`
+    from sitl.offline import OfflineResult
+    from sitl.scenario import Scenario
 
 log = logging.getLogger(__name__)
 REPO = Path(__file__).resolve().parent.parent
@@ -103,6 +106,9 @@ def configured(scn: Scenario, entry: ControllerEntry) -> Scenario:
 
 
 def run_matrix(matrix: MatrixFile, base: Path) -> MatrixResult:
+    from sitl.offline import run_offline
+    from sitl.scenario import load_scenario
+
     cells: dict[tuple[str, str], Cell] = {}
     labels: dict[str, str] = {}
     scenarios: dict[str, Scenario] = {}
@@ -121,6 +127,9 @@ def run_matrix(matrix: MatrixFile, base: Path) -> MatrixResult:
 def figure_run(matrix: MatrixFile, base: Path, which: str,
                done: MatrixResult) -> tuple[Scenario, dict[str, OfflineResult]] | None:
     """Records for one figure: from the matrix when the scenario is in it, flown now otherwise."""
+    from sitl.offline import run_offline
+    from sitl.scenario import load_scenario
+
     rel = getattr(matrix.figures, which)
     if rel is None:
         return None

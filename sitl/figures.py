@@ -42,7 +42,10 @@ def euler_deg(rec: np.ndarray) -> np.ndarray:
     roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
     yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.degrees(np.column_stack((roll, pitch, yaw)))
+    # Wrapped to [-175, 185) deg so an angle hovering at +-180 deg draws one line at 180 instead of a band;
+    # the 180 deg steps of roll and yaw where pitch passes +-90 deg are the Euler singularity, not motion.
+    deg = np.degrees(np.column_stack((roll, pitch, yaw)))
+    return (deg + 175.0) % 360.0 - 175.0
 
 
 def ise_curve(rec: np.ndarray, axis: int, inertia_axis: float, units: str, dt_s: float) -> np.ndarray:
@@ -90,6 +93,7 @@ def fig2(path: Path, src: FigureInput, kind_of: dict[str, str]) -> bool:
     ax2.set_title("zoom on the largest |zeta|")
     ax3.plot(t, ise_curve(rec, axis, j, dist.units, t[1] - t[0]), color="C2")
     ax3.set_ylabel("ISE(t)")
+    ax3.set_title("ISE(t), eq 13: integral of (w - w^)^2 + (zeta - zeta^)^2")
     ax3.set_xlabel("t (s)")
     for ax in (ax1, ax2, ax3):
         ax.grid(alpha=0.3)
@@ -140,7 +144,7 @@ def fig4(path: Path, src: FigureInput, name: str, label: str) -> None:
         axes[0, 1].plot(t, rec[:, COL[f"w{n}"]], lw=0.9, label=f"$\\omega_{n}$")
     axes[1, 0].plot(t, -rec[:, COL["z"]], lw=1.0)
     axes[1, 1].plot(t, -rec[:, COL["vz"]], lw=1.0)
-    titles = (("(a) attitude, ZYX Euler angles (deg)", "(b) body rates (rad/s)"),
+    titles = (("(a) attitude, ZYX Euler angles (deg; 180 deg steps = singularity)", "(b) body rates (rad/s)"),
               ("(c) altitude (m)", "(d) vertical speed, up positive (m/s)"))
     for r in range(2):
         for c in range(2):

@@ -34,25 +34,22 @@ def _num(x: float) -> str:
     return "0" if x == 0.0 else f"{x:.3g}"
 
 
-def _ratio(a: float, b: float) -> str:
-    if not (math.isfinite(a) and math.isfinite(b)) or b <= 0.0:
+def _ratio(a: float, b: float, floor: float = 0.0) -> str:
+    if not (math.isfinite(a) and math.isfinite(b)) or b <= 0.0 or max(a, b) <= floor:
         return "-"
     return f"{a / b:.2f}"
 
 
-def _header(res: MatrixResult) -> tuple[str, str]:
-    first, others = res.controllers[0], res.controllers[1:]
-    cols = [c.name for c in res.controllers] + [f"{first.name}/{o.name}" for o in others]
-    return "| scenario | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)
-
-
-def metric_table(res: MatrixResult, key: str) -> list[str]:
-    head, rule = _header(res)
-    lines = [head, rule]
+def metric_table(res: MatrixResult, key: str, floor: float = 0.0) -> list[str]:
+    """Rows = scenarios; a column per controller, then first / each other (ISE: observers only)."""
+    ctrls = [c for c in res.controllers if key != "ise" or c.kind == "adrc"]
+    first, others = ctrls[0], ctrls[1:]
+    cols = [c.name for c in ctrls] + [f"{first.name}/{o.name}" for o in others]
+    lines = ["| scenario | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
     for scn, label in res.labels.items():
-        vals = [res.metric(scn, c.name, key) for c in res.controllers]
-        ratios = [_ratio(vals[0], res.metric(scn, o.name, key)) for o in res.controllers[1:]]
-        lines.append(f"| {label} | " + " | ".join(_num(v) for v in vals) + " | " + " | ".join(ratios) + " |")
+        vals = [res.metric(scn, c.name, key) for c in ctrls]
+        ratios = [_ratio(vals[0], res.metric(scn, o.name, key), floor) for o in others]
+        lines.append("| " + " | ".join([label, *(_num(v) for v in vals), *ratios]) + " |")
     return lines
 
 
@@ -87,6 +84,18 @@ def acceptance_lines(res: MatrixResult) -> list[str]:
     return lines
 
 
+def verdicts(res: MatrixResult, other: str, metric: str = "rms_rate_error_rad_s") -> list[str]:
+    """Scenarios grouped by the ratio first / other: clearly better, within 10 %, worse."""
+    first = res.controllers[0].name
+    groups: dict[str, list[str]] = {"better than": [], "within 10 % of": [], "worse than": []}
+    for scn, label in res.labels.items():
+        a, b = res.metric(scn, first, metric), res.metric(scn, other, metric)
+        r = a / b if b > 0 else math.inf
+        key = "better than" if r < 0.9 else "worse than" if r > 1.1 else "within 10 % of"
+        groups[key].append(f"{label} ({r:.2f})")
+    return [f"- {first} {k} `{other}`: " + ("; ".join(v) if v else "none") for k, v in groups.items()]
+
+
 def _wins(res: MatrixResult, other: str) -> tuple[int, int]:
     first = res.controllers[0].name
     rows = [(res.metric(s, first, "rms_rate_error_rad_s"), res.metric(s, other, "rms_rate_error_rad_s"))
@@ -106,23 +115,26 @@ def render(res: MatrixResult, figures: list[str], matrix_path: Path) -> str:
     out += ["", "The high-gain PID is a second baseline, not a tuned design: it shows how much of the gap a "
             "hotter rate loop closes, and what it costs elsewhere (noise, lag).", "",
             "## Headline: RMS rate error (rad/s)", ""]
-    out += metric_table(res, "rms_rate_error_rad_s")
+    out += metric_table(res, "rms_rate_error_rad_s", 1e-3)
     out += ["", "## Acceptance (RMS rate error ratio)", ""] + acceptance_lines(res)
     out += ["", f"## Where {first.name} does not win", ""]
     for other in res.controllers[1:]:
         won, total = _wins(res, other.name)
         out.append(f"Against `{other.name}` {first.name} has the lower RMS rate error in {won} of {total} "
-                   f"scenarios. Every scenario and metric where it is not better (equal counts as not better):")
+                   "scenarios. By RMS rate error ratio:")
         out.append("")
+        out += verdicts(res, other.name)
+        out += ["", "Every scenario and metric where it is not better (equal counts as not better):", ""]
         out += [f"- {line}" for line in losses(res, other.name)] or ["- none"]
         out.append("")
     out += ["Ties where both values are negligible (below 1e-3 rad/s, 0.01 deg, 5 mm, one sample at the bound) "
             "are not listed. ISE is left out of this comparison: the PID has no observer.", ""]
-    for key, title, _, unit, _ in METRICS:
-        out += [f"## {title}" + (f" ({unit})" if unit else ""), ""] + metric_table(res, key) + [""]
-    out += ["ISE note: in the model-error rows the ESO rightly estimates the torque the wrong inertia leaves "
-            "unexplained, which the plant's zeta (eq 6) does not contain, so the ISE there measures the model "
-            "error, not the observer.", ""]
+    for key, title, _, unit, floor in METRICS:
+        out += [f"## {title}" + (f" ({unit})" if unit else ""), ""] + metric_table(res, key, floor) + [""]
+    out += ["ISE is shown for the observer-based controllers only (a PID has no zeta^). In the model-error "
+            "rows the ESO rightly estimates the torque the wrong inertia leaves unexplained, which the "
+            "plant's zeta (eq 6) does not contain, so the ISE there measures the model error, not the "
+            "observer; with sensor noise it is dominated by the noise in w^.", ""]
     if figures:
         out += ["## Figures", ""] + [f"![{f}]({f})" for f in figures] + [""]
     return "\n".join(out)

@@ -20,7 +20,13 @@ duplicates. ``--speed F`` > 0 sleeps before each HIL_SENSOR that would run
 ahead of F x wall time (a stall > 0.1 s re-anchors instead of racing).
 
 ``--no-lockstep``: a wall-clock loop at the step rate / speed that steps
-regardless, holding the last command (motors off until the first one).
+regardless, holding the last command (motors off until the first one), in
+sitl/free_run.py; only there can the link be impaired (--loss, --delay-ms,
+--jitter-ms, --dup, --reorder, --stall-at: sitl/lossy_link.py).
+
+``--stats-json`` writes the counters below and, in lockstep, the round trip
+from each HIL_SENSOR sent to the HIL_ACTUATOR_CONTROLS that answers it
+(median, p99; the controller's whole latency, queueing included).
 
 Blocking socket with a timeout, not asyncio: for a strict ping-pong it is
 several times cheaper per round trip (shared/design/performance-notes.md).
@@ -28,16 +34,20 @@ several times cheaper per round trip (shared/design/performance-notes.md).
 
 from __future__ import annotations
 
+import json
 import logging
 import signal
 import socket
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, field
 from types import FrameType
+from typing import Any
 
 from autopilot.config_schema import ConfigError
 from sitl import plant
-from sitl.hil_messages import MOTORS_OFF, HilCodec, motors_from
+from sitl.free_run import free_running
+from sitl.hil_messages import HilCodec, motors_from
+from sitl.lossy_link import LossyLink
 from sitl.sensors import ImuSample
 from sitl.served_plant import SimPlant
 from sitl.serve_config import HEARTBEAT_PERIOD_S, RESEND_AFTER_S, ServeConfig, check
@@ -46,6 +56,7 @@ from sitl.truth_log import TruthLog
 log = logging.getLogger(__name__)
 _RECV_BYTES = 4096
 _MAX_LAG_S = 0.1  # paced runs re-anchor after falling this far behind
+_MAX_RTT_SAMPLES = 200_000
 
 
 @dataclass
@@ -56,6 +67,10 @@ class Stats:
     duplicates_dropped: int = 0
     non_finite_commands: int = 0
     send_errors: int = 0
+    stalled_samples: int = 0
+    held_commands: int = 0
+    max_command_age_us: int = 0
+    command_gaps: list[float] = field(default_factory=list)
 
 
 class PlantServer:
@@ -69,6 +84,11 @@ class PlantServer:
         rate = self.sim.rate_hz
         self.truth_every = max(1, round(rate / cfg.truth_hz)) if cfg.truth_hz > 0.0 else 0
         self._next_heartbeat = 0.0
+        self.rtt_ns: list[int] = []
+        imp = self.cfg.impairment
+        hold_s = 1.5 / rate
+        self.tx: LossyLink[bytes] | None = LossyLink(imp, 0, hold_s) if imp.active else None
+        self.rx: LossyLink[Any] | None = LossyLink(imp, 1, hold_s) if imp.active else None
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self.sock.bind((cfg.host, cfg.port))
@@ -94,18 +114,37 @@ class PlantServer:
                 if self.cfg.lockstep:
                     self._lockstep(truth)
                 else:
-                    self._free_running(truth)
+                    free_running(self, truth)
         finally:
             truth.close()
             self.sock.close()
             for s, h in previous.items():
                 signal.signal(s, h)
-            st = self.stats
-            log.info("stopped at t=%.3f s after %d steps (%s); resends %d, garbage %d, duplicates %d, "
-                     "non-finite commands %d, send errors %d", self.sim.t_s, st.steps,
-                     "signal" if self.stop_requested else "done", st.resends, st.garbage,
-                     st.duplicates_dropped, st.non_finite_commands, st.send_errors)
+            self._report()
         return 0
+
+    def _report(self) -> None:
+        st = self.stats
+        out: dict[str, Any] = asdict(st)
+        lat = sorted(self.rtt_ns)
+        if lat:
+            out.update(rtt_samples=len(lat), rtt_median_us=lat[len(lat) // 2] / 1000.0,
+                       rtt_p99_us=lat[int(len(lat) * 0.99)] / 1000.0, rtt_p999_us=lat[int(len(lat) * 0.999)] / 1000.0,
+                       rtt_max_us=lat[-1] / 1000.0)
+        for name, link in (("tx", self.tx), ("rx", self.rx)):
+            if link is not None:
+                out[name] = asdict(link.counts)
+        log.info("stopped at t=%.3f s after %d steps (%s); resends %d, garbage %d, duplicates %d, "
+                 "non-finite commands %d, send errors %d%s%s", self.sim.t_s, st.steps,
+                 "signal" if self.stop_requested else "done", st.resends, st.garbage,
+                 st.duplicates_dropped, st.non_finite_commands, st.send_errors,
+                 f"; round trip median {out['rtt_median_us']:.0f} us p99 {out['rtt_p99_us']:.0f} us" if lat else "",
+                 "".join(f"; {n} {out[n]}" for n in ("tx", "rx") if n in out))
+        if self.cfg.stats_json is not None:
+            try:
+                self.cfg.stats_json.write_text(json.dumps(out))
+            except OSError as exc:
+                log.error("could not write %s: %s", self.cfg.stats_json, exc)
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         if self.stop_requested:
@@ -114,6 +153,15 @@ class PlantServer:
 
     # -- link ------------------------------------------------------------------------------------------------
     def _send(self, data: bytes) -> None:
+        if self.tx is not None:
+            now = time.monotonic()
+            self.tx.push(data, now)
+            for d in self.tx.due(now):
+                self._sendto(d)
+            return
+        self._sendto(data)
+
+    def _sendto(self, data: bytes) -> None:
         try:
             self.sock.sendto(data, self.peer)  # type: ignore[arg-type]
         except OSError as exc:
@@ -158,6 +206,7 @@ class PlantServer:
     def _lockstep(self, truth: TruthLog) -> None:
         sim, codec, stats, sock = self.sim, self.codec, self.stats, self.sock
         recv, classify, clock = sock.recvfrom, codec.classify, time.monotonic
+        rtt = self.rtt_ns
         sock.settimeout(RESEND_AFTER_S)
         speed = self.cfg.speed
         wall_per_step = sim.dt_s / speed if speed > 0.0 else 0.0
@@ -191,6 +240,8 @@ class PlantServer:
                             dup_budget -= 1
                             stats.duplicates_dropped += 1
                             continue
+                        if resends == 0 and len(rtt) < _MAX_RTT_SAMPLES:
+                            rtt.append(int((now - last_tx) * 1e9))
                         motors, armed, bad = motors_from(act)
                         if bad:
                             stats.non_finite_commands += 1
@@ -215,44 +266,6 @@ class PlantServer:
                 stats.resends += 1
                 resends += 1
                 last_tx = now
-
-    def _free_running(self, truth: TruthLog) -> None:
-        sim, codec, stats, sock = self.sim, self.codec, self.stats, self.sock
-        clock = time.monotonic
-        speed = self.cfg.speed
-        wall_per_step = sim.dt_s / speed if speed > 0.0 else 0.0
-        motors, armed = MOTORS_OFF, False
-        deadline = clock()
-        while not self.stop_requested and sim.k < sim.n_steps:
-            self._send_sample(sim.sample())
-            deadline += wall_per_step
-            while True:  # take what arrives until this step's wall deadline; the last command wins
-                remaining = deadline - clock()
-                sock.settimeout(remaining if remaining > 0.0 else 0.0)
-                try:
-                    data, addr = sock.recvfrom(_RECV_BYTES)
-                except (TimeoutError, BlockingIOError):
-                    break
-                except OSError as exc:
-                    log.debug("recv failed: %s", exc)
-                    break
-                inc = codec.classify(data)
-                if not inc.valid:
-                    stats.garbage += 1
-                    continue
-                if addr != self.peer:
-                    self._new_peer(addr)
-                if inc.actuator is not None:
-                    motors, armed, bad = motors_from(inc.actuator)
-                    if bad:
-                        stats.non_finite_commands += 1
-            now = clock()
-            self._heartbeat_if_due(now)
-            if now - deadline > _MAX_LAG_S:
-                deadline = now
-            t, state = sim.t_s, sim.state
-            truth.row(t, state, sim.advance(motors), armed, sim.last_zeta_nm)
-            stats.steps += 1
 
 
 def run(cfg: ServeConfig) -> int:

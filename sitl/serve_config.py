@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from autopilot.config_schema import ConfigError
+from sitl.lossy_link import Impairment
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = REPO / "config" / "scenarios" / "hover_ground.yaml"
@@ -37,6 +38,8 @@ class ServeConfig:
     lockstep: bool = True
     truth_hz: float = 50.0  # HIL_STATE_QUATERNION rate; 0 = off
     host: str = HOST
+    impairment: Impairment = Impairment()  # --no-lockstep only: sitl/lossy_link.py
+    stats_json: Path | None = None  # counters and round-trip latency written here at exit
 
 
 def _number(text: str) -> float:
@@ -107,12 +110,35 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="run on the wall clock, holding the last command")
     p.add_argument("--truth-hz", type=non_negative_float, default=50.0,
                    help="HIL_STATE_QUATERNION rate, Hz (0 = off; >= rate = every step)")
+    p.add_argument("--stats-json", type=Path, default=None, help="write counters and round-trip latency here at exit")
+    g = p.add_argument_group("link impairments (--no-lockstep only; both directions unless noted; seeded)")
+    g.add_argument("--loss", type=probability, default=0.0, help="probability a datagram is lost")
+    g.add_argument("--delay-ms", type=non_negative_float, default=0.0, help="fixed delay, ms")
+    g.add_argument("--jitter-ms", type=non_negative_float, default=0.0,
+                   help="extra delay uniform in [0, J] ms, order kept")
+    g.add_argument("--dup", type=probability, default=0.0, help="probability a datagram arrives twice")
+    g.add_argument("--reorder", type=probability, default=0.0,
+                   help="probability a datagram is overtaken by the next one")
+    g.add_argument("--stall-at", type=non_negative_float, default=None, metavar="T",
+                   help="at simulated time T s the plant stops sending samples for --stall-ms (physics goes on)")
+    g.add_argument("--stall-ms", type=non_negative_float, default=100.0, help="IMU stall length, ms (default 100)")
+    g.add_argument("--link-seed", type=seed, default=0, help="seed of the impairments' RNG (default 0)")
+
+
+def probability(text: str) -> float:
+    v = _number(text)
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be a probability in [0, 1]: {text!r}")
+    return v
 
 
 def from_args(args: argparse.Namespace) -> ServeConfig:
+    imp = Impairment(loss=args.loss, delay_ms=args.delay_ms, jitter_ms=args.jitter_ms, dup=args.dup,
+                     reorder=args.reorder, stall_at_s=args.stall_at, stall_ms=args.stall_ms, seed=args.link_seed)
     return ServeConfig(port=args.port, scenario=args.scenario, vehicle=args.vehicle, seed=args.seed,
                        speed=args.speed, duration_s=args.duration, truth_log=args.truth_log,
-                       rate_hz=args.rate, lockstep=args.lockstep, truth_hz=args.truth_hz)
+                       rate_hz=args.rate, lockstep=args.lockstep, truth_hz=args.truth_hz, impairment=imp,
+                       stats_json=args.stats_json)
 
 
 def check(cfg: ServeConfig) -> ServeConfig:
@@ -128,4 +154,10 @@ def check(cfg: ServeConfig) -> ServeConfig:
         raise ConfigError(f"duration_s: must be finite and > 0, got {cfg.duration_s!r}")
     if not 0 <= cfg.port <= 65535:
         raise ConfigError(f"port: {cfg.port!r} must be in [0, 65535]")
+    problem = cfg.impairment.check()
+    if problem:
+        raise ConfigError(problem)
+    if cfg.impairment.active and cfg.lockstep:
+        raise ConfigError("link impairments (--loss, --delay-ms, ...) need --no-lockstep: in lockstep a lost "
+                          "datagram only pauses simulated time")
     return cfg

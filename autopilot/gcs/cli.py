@@ -18,6 +18,7 @@ import os
 import re
 import sys
 from collections.abc import Awaitable, Callable
+from pathlib import Path
 
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
@@ -29,11 +30,12 @@ from autopilot.gcs.flip import FlipRequest, fly_flip
 from autopilot.gcs.offboard import fly_rates
 from autopilot.gcs.vehicle import LandedState, Vehicle
 from autopilot.px4_modes import mode_from_name
+from autopilot.signing import SigningKeyError, load_key
 
 M = mavlink
 MODE_NAMES = ("STABILIZED", "ALTCTL", "POSCTL", "ACRO", "OFFBOARD", "AUTO.LOITER", "HOLD", "AUTO.LAND", "AUTO.TAKEOFF")
 MAX_RATE_RAD_S = 50.0  # the vehicle drops body-rate setpoints above this
-COMMON_DEFAULTS = {"port": 14550, "host": "127.0.0.1", "timeout": 10.0, "sysid": 1, "quiet": False}
+COMMON_DEFAULTS = {"port": 14550, "host": "127.0.0.1", "timeout": 10.0, "sysid": 1, "quiet": False, "key": None}
 _PARAM_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,15}\Z")
 
 
@@ -97,6 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="seconds to wait for the vehicle and for each step (default 10)")
     common.add_argument("--sysid", type=integer(1, 255, "sysid"),
                         help="system id of the vehicle to talk to (default 1); we are 255/190")
+    common.add_argument("--key", type=Path, metavar="FILE", help="MAVLink 2 signing key (the vehicle's --signing-key)")
     common.add_argument("-q", "--quiet", action="store_true", help="only results and errors")
     top = argparse.ArgumentParser(prog="python -m autopilot.gcs", parents=[common],
                                   description="Ground station for the ADRC acrobatic autopilot (MAVLink 2 / UDP).")
@@ -152,11 +155,13 @@ def parse_args(argv: list[str] | None) -> tuple[argparse.Namespace, argparse.Arg
     for name, default in COMMON_DEFAULTS.items():  # not set_defaults: the parent's actions are shared objects
         if not hasattr(args, name):
             setattr(args, name, default)
-    if args.command == "flip":
-        try:
+    try:
+        if args.key is not None:
+            load_key(args.key)
+        if args.command == "flip":
             flip_request(args).spec()
-        except ValueError as exc:
-            parser.error(f"flip: {exc}")
+    except (ValueError, SigningKeyError) as exc:
+        parser.error(f"--key {exc}" if isinstance(exc, SigningKeyError) else f"flip: {exc}")
     return args, parser
 
 
@@ -267,7 +272,7 @@ COMMANDS: dict[str, Callable[[Vehicle, argparse.Namespace], Awaitable[int]]] = {
 
 
 async def run(args: argparse.Namespace) -> int:
-    link = MavEndpoint(target_system=args.sysid)
+    link = MavEndpoint(target_system=args.sysid, key=args.key and load_key(args.key))
     await link.open(args.port, args.host)
     try:
         await link.wait_heartbeat(args.timeout)

@@ -7,6 +7,11 @@ Nothing blocks the loop: datagrams are parsed in the protocol callback,
 conditions are futures resolved by that callback (``wait_for``), streams of
 interest are listener callbacks. Every message gets a receive index so a
 caller can ask for "the STATUSTEXT that came after this ACK".
+
+With a signing ``key`` (``--key FILE``, autopilot/signing.py) every frame sent
+is MAVLink 2 signed (wall-clock timestamps) and only frames whose signature
+checks out are heard: a vehicle that does not sign with the same key is not
+heard at all.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.gcs.errors import GcsError, NoVehicle, WaitTimeout
+from autopilot.signing import SignedMAVLink
 
 M = mavlink
 log = logging.getLogger(__name__)
@@ -42,9 +48,13 @@ class MavEndpoint(asyncio.DatagramProtocol):
     """Send to and hear from one vehicle (``target_system``, component 1)."""
 
     def __init__(self, target_system: int = 1, source_system: int = GCS_SYSTEM_ID,
-                 source_component: int = GCS_COMPONENT_ID) -> None:
+                 source_component: int = GCS_COMPONENT_ID, key: bytes | None = None) -> None:
         self.target_system = target_system
-        self.mav = M.MAVLink(self, srcSystem=source_system, srcComponent=source_component)  # write() below
+        if key is not None:
+            self.mav: M.MAVLink = SignedMAVLink(self, key, accept_unsigned=False, srcSystem=source_system,
+                                                srcComponent=source_component)
+        else:
+            self.mav = M.MAVLink(self, srcSystem=source_system, srcComponent=source_component)  # write() below
         self.mav.robust_parsing = True
         self.peer: Addr | None = None
         self.rx_count = 0

@@ -11,9 +11,11 @@ seed: 1
 vehicle: ../vehicle_noisy.yaml
 motor_lag: true
 eso_motor_model: true
-# RK4 at 1 ms sub-steps (rotor lag solved exactly): the campaign's metric
-# percentiles match 4 sub-steps within sampling noise, at ~15 % less cost.
-physics_substeps: 2
+# One RK4 step per 2 ms control period (the rotor lag is solved exactly, and
+# at 26 rad/s w dt = 0.05 rad): the committed flips' metrics change by < 0.1 %
+# against 4 sub-steps, and over 400 seeded runs the campaign's p50/p90/p99
+# agree with 1 and 2 sub-steps within sampling noise, at 13 % less cost.
+physics_substeps: 1
 start: {airborne: true, altitude_m: 10.0}
 disturbance: {kind: paper_eq12, axis: y, amplitude: 0.3, units: n_m}
 maneuver:

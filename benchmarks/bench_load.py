@@ -1,0 +1,188 @@
+"""Ten ground stations at once: the control loop's step time and latency, quiet vs loaded (``make bench``).
+
+SITL in lockstep at --speed 1 (500 Hz of wall time, as deployed) + daemon +
+the test's pymavlink GCS: arm, take off to 3 m, then hover ``hover_s``
+either quiet or with ``clients`` extra ground stations (half on the GCS link,
+half on the API link), each sending heartbeats at 1 Hz, SET_ATTITUDE_TARGET
+at 50 Hz, a PARAM_REQUEST_LIST at the start and every 5 s, and
+SET_MESSAGE_INTERVAL requests (ATTITUDE at 50 Hz, ATTITUDE_QUATERNION at
+100 Hz), and counting what they hear. Figures: the daemon's step time
+(IMU-in to actuator-out inside its callback, latency.json) and the SITL's
+round trip (HIL_SENSOR out to the answer back, queueing included,
+--stats-json), medians and p99; missed steps (SITL vs daemon step counts);
+clients that got heartbeats and a complete parameter list.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import re
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from benchmarks.bench_core import Row
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "tests"))
+import harness  # noqa: E402
+
+M = mavlink
+SETPOINT_HZ = 50.0
+PARAM_LIST_EVERY_S = 5.0
+
+
+@dataclass
+class ClientStats:
+    heartbeats: int = 0
+    param_count: int = 0
+    params: set[int] = field(default_factory=set)
+    acks: int = 0
+    received: int = 0
+
+    @property
+    def param_list_complete(self) -> bool:
+        return self.param_count > 0 and len(self.params) == self.param_count
+
+
+class LoadClient(asyncio.DatagramProtocol):
+    def __init__(self, sysid: int) -> None:
+        self.mav = M.MAVLink(None, srcSystem=sysid, srcComponent=190)
+        self.parser = M.MAVLink(None)
+        self.parser.robust_parsing = True
+        self.stats = ClientStats()
+        self.transport: asyncio.DatagramTransport | None = None
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        self.transport = transport  # type: ignore[assignment]
+
+    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
+        s = self.stats
+        for m in self.parser.parse_buffer(data) or []:
+            s.received += 1
+            kind = m.get_type()
+            if kind == "HEARTBEAT" and m.get_srcComponent() == 1:
+                s.heartbeats += 1
+            elif kind == "PARAM_VALUE":
+                s.param_count = m.param_count
+                s.params.add(m.param_index)
+            elif kind == "COMMAND_ACK":
+                s.acks += 1
+        self.parser.buf, self.parser.buf_index = bytearray(), 0
+
+    def send(self, msg: Any, port: int) -> None:
+        if self.transport is not None:
+            self.transport.sendto(bytes(msg.pack(self.mav)), ("127.0.0.1", port))
+
+
+async def _client(c: LoadClient, port: int, duration_s: float) -> None:
+    loop = asyncio.get_running_loop()
+    t0 = loop.time()
+    next_hb = next_list = t0
+    c.send(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                          M.MAVLINK_MSG_ID_ATTITUDE, 20_000, 0, 0, 0, 0, 0), port)
+    c.send(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                          M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, 10_000, 0, 0, 0, 0, 0), port)
+    k = 0
+    while (now := loop.time()) - t0 < duration_s:
+        if now >= next_hb:
+            next_hb += 1.0
+            c.send(M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 4, 3), port)
+        if now >= next_list:
+            next_list += PARAM_LIST_EVERY_S
+            c.send(M.MAVLink_param_request_list_message(1, 1), port)
+        c.send(M.MAVLink_set_attitude_target_message(int((now - t0) * 1000), 1, 1, 128, [1, 0, 0, 0], 0, 0, 0,
+                                                     0.33), port)
+        k += 1
+        await asyncio.sleep(max(0.0, t0 + k / SETPOINT_HZ - loop.time()))
+
+
+async def run_clients(ports: dict[str, int], n: int, duration_s: float) -> list[ClientStats]:
+    loop = asyncio.get_running_loop()
+    clients = []
+    for i in range(n):
+        _, c = await loop.create_datagram_endpoint(lambda i=i: LoadClient(200 + i), local_addr=("127.0.0.1", 0))
+        clients.append(c)
+    try:
+        async with asyncio.TaskGroup() as tg:
+            for i, c in enumerate(clients):
+                tg.create_task(_client(c, ports["gcs" if i % 2 == 0 else "api"], duration_s))
+        await asyncio.sleep(1.0)  # what is still on its way
+    finally:
+        for c in clients:
+            if c.transport is not None:
+                c.transport.close()
+    return [c.stats for c in clients]
+
+
+@dataclass
+class LoadResult:
+    clients: list[ClientStats]
+    sitl: dict[str, Any]
+    daemon: dict[str, Any]
+    altitude_end_m: float
+
+    @property
+    def steps_missed(self) -> int:
+        return max(0, self.sitl["steps"] - self.daemon["steps"])
+
+    @property
+    def clients_held(self) -> int:
+        return sum(c.heartbeats > 0 and c.param_list_complete for c in self.clients)
+
+
+def flight(tmp: Path, clients: int, hover_s: float) -> LoadResult:
+    s = harness.Stack(tmp, speed=1.0, sitl_extra=["--stats-json", str(tmp / "sitl.json")])
+    try:
+        g = s.gcs
+        g.wait_vehicle()
+        assert g.arm().result == M.MAV_RESULT_ACCEPTED, g.statustexts
+        assert g.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 3.0).result == M.MAV_RESULT_ACCEPTED
+        g.recv("HEARTBEAT", timeout_s=60, cond=lambda m: m.get_srcComponent() == 1 and m.custom_mode >> 24 == 3)
+        m = re.search(r"local ports sim \d+ gcs (\d+) api (\d+)", s.daemon.stderr())
+        assert m, s.daemon.stderr()
+        ports = {"gcs": int(m[1]), "api": int(m[2])}
+        if clients:
+            stats = asyncio.run(run_clients(ports, clients, hover_s))
+        else:
+            stats = []
+            time.sleep(hover_s + 1.0)
+        g.heartbeat()
+        alt = -g.recv("LOCAL_POSITION_NED", cond=lambda m: True).z
+        s.sitl.stop()  # the plant first: the daemon's shutdown "motors off" frame would step it once more
+    finally:
+        s.close()
+    return LoadResult(stats, json.loads((tmp / "sitl.json").read_text()),
+                      json.loads((s.log_dir / "latency.json").read_text()), alt)
+
+
+def run(quick: bool = False, clients: int = 10) -> list[Row]:
+    hover_s = 4.0 if quick else 10.0
+    with tempfile.TemporaryDirectory(prefix="bench_load_") as d:
+        (Path(d) / "quiet").mkdir()
+        (Path(d) / "loaded").mkdir()
+        quiet = flight(Path(d) / "quiet", 0, hover_s)
+        loaded = flight(Path(d) / "loaded", clients, hover_s)
+    rows = []
+    for what, key_med, key_p99, src in (("daemon step (IMU-in -> actuator-out)", "median_us", "p99_us", "daemon"),
+                                        ("SITL round trip (queueing included)", "rtt_median_us", "rtt_p99_us", "sitl")):
+        q, lo = getattr(quiet, src), getattr(loaded, src)
+        rows.append(Row(f"{what}, quiet", q[key_med], q[key_p99], "us"))
+        rows.append(Row(f"{what}, {clients} GCS clients", lo[key_med], lo[key_p99], "us", "<= 1.2 x quiet",
+                        f"x {lo[key_med] / q[key_med]:.2f} median, x {lo[key_p99] / q[key_p99]:.2f} p99"))
+    rows.append(Row(f"{clients} GCS clients: held / steps missed", loaded.clients_held, loaded.steps_missed,
+                    "count", f"{clients} / 0", f"altitude {loaded.altitude_end_m:.2f} m; resends "
+                                               f"{loaded.sitl['resends']} (quiet {quiet.sitl['resends']})"))
+    return rows
+
+
+if __name__ == "__main__":
+    from benchmarks.bench_core import format_rows
+
+    print(format_rows(run(quick="--quick" in sys.argv)))
