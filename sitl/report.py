@@ -107,6 +107,11 @@ def render(res: MatrixResult, figures: list[str], matrix_path: Path) -> str:
     first = res.controllers[0]
     stamp = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     rate = next(iter(res.cells.values())).result.rate_hz
+    repo = Path(__file__).resolve().parent.parent
+    try:  # repo-relative, so a committed report names no machine's paths
+        matrix_path = matrix_path.resolve().relative_to(repo)
+    except ValueError:
+        pass
     out = [f"# Evaluation: {first.label or first.name} against the PID baselines", "",
            f"`python -m sitl evaluate --matrix {matrix_path}` ({stamp}); in-process closed loop "
            f"(sitl/offline.py) at {rate:g} Hz, one deterministic run per cell.", "",
