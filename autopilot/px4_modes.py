@@ -57,15 +57,17 @@ _BY_NAME = {**{m.name: m for m in FlightMode}, **{m.px4_name: m for m in FlightM
             "POSCTL": FlightMode.ALTCTL, "HOLD": FlightMode.LOITER, "AUTO.LOITER": FlightMode.LOITER}
 
 
-def mode_from_custom(custom_mode: int) -> FlightMode | None:
-    main = (custom_mode >> 16) & 0xFF
-    sub = (custom_mode >> 24) & 0xFF
+def _lookup(main: int, sub: int) -> FlightMode | None:
     if main != MainMode.AUTO:
-        sub = 0
+        sub = 0  # only AUTO has sub modes we fly
     try:
         return _BY_ENCODING.get((MainMode(main), sub))
     except ValueError:
         return None
+
+
+def mode_from_custom(custom_mode: int) -> FlightMode | None:
+    return _lookup((custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF)
 
 
 def mode_from_set_mode_params(param2: float, param3: float) -> FlightMode | None:
@@ -79,12 +81,7 @@ def mode_from_set_mode_params(param2: float, param3: float) -> FlightMode | None
     main, sub = int(main_f), int(sub_f)
     if main == MainMode.POSCTL:
         main = MainMode.ALTCTL  # no position estimate here: POSCTL flies as ALTCTL
-    if main != MainMode.AUTO:
-        sub = 0
-    try:
-        return _BY_ENCODING.get((MainMode(main), sub))
-    except ValueError:
-        return None
+    return _lookup(main, sub)
 
 
 def mode_from_name(name: str) -> FlightMode | None:

@@ -30,26 +30,6 @@ METRIC_ROWS = (
 )
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (v > 0 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"must be positive and finite: {text!r}")
-    return v
-
-
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if not 0 <= v < 2**31:
-        raise argparse.ArgumentTypeError(f"seed must be in [0, 2^31): {text!r}")
-    return v
-
-
 def format_table(title: str, metrics: dict[str, float | str]) -> str:
     lines = [title, "-" * len(title)]
     for key, label, unit in METRIC_ROWS:
@@ -95,14 +75,14 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
     off.add_argument("--controller", choices=("adrc", "pid"), default="adrc")
     off.add_argument("--controller-config", type=Path, default=None, help="override the scenario's controller YAML")
-    off.add_argument("--rate", type=_positive_float, default=None, help="control rate, Hz")
-    off.add_argument("--seed", type=_seed, default=None)
+    off.add_argument("--rate", type=serve_config.positive_float, default=None, help="control rate, Hz")
+    off.add_argument("--seed", type=serve_config.seed, default=None)
     off.add_argument("--json", action="store_true", help="one JSON object on stdout")
     off.add_argument("--record", type=Path, default=None, help="flight record (.csv or .npz)")
     off.set_defaults(func=cmd_offline)
     demo = sub.add_parser("demo", help="fly the paper's double flip and print the result table")
     demo.add_argument("--out", type=Path, default=REPO / "out" / "demo")
-    demo.add_argument("--seed", type=_seed, default=1)
+    demo.add_argument("--seed", type=serve_config.seed, default=1)
     demo.add_argument("--offline", action="store_true", help="the in-process loop instead of SITL + daemon + GCS")
     demo.set_defaults(func=cmd_demo)
     srv = sub.add_parser("serve", help="the plant as a MAVLink peer over UDP (PX4 simulator API)")
@@ -112,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_arguments(ev)
     ev.set_defaults(func=evaluate.cmd_evaluate)
     camp = sub.add_parser("campaign", help="Monte Carlo over randomised vehicles, judged by the scenario's criteria")
-    campaign_cli.add_arguments(camp, seed_type=_seed)
+    campaign_cli.add_arguments(camp, seed_type=serve_config.seed)
     camp.set_defaults(func=campaign_cli.cmd_campaign)
     return parser
 

@@ -182,6 +182,15 @@ async def _streamed(v: Vehicle, spec: FlipSpec, hover: float) -> None:
         await v.set_mode("AUTO.LOITER", FlightMode.LOITER)
 
 
+async def _land_if_armed(v: Vehicle) -> None:
+    """A failed flow leaves the vehicle landing, not hovering unattended."""
+    if v.armed:
+        with contextlib.suppress(GcsError):
+            log.warning("asking the vehicle to land")
+            v.timeout_s = min(v.timeout_s, 2.0)
+            await v.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, math.nan, math.nan, math.nan, math.nan, what="land")
+
+
 async def _fly_onboard(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> FlipResult:
     for msg_id in (M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED):
         await v.set_message_rate(msg_id, TELEMETRY_HZ)
@@ -191,11 +200,7 @@ async def _fly_onboard(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> FlipResu
     try:
         await _onboard_sequence(v, req, spec)
     except (GcsError, asyncio.CancelledError):
-        if v.armed:
-            with contextlib.suppress(GcsError):
-                log.warning("asking the vehicle to land")
-                v.timeout_s = min(v.timeout_s, 2.0)
-                await v.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, math.nan, math.nan, math.nan, math.nan, what="land")
+        await _land_if_armed(v)
         raise
     finally:
         remove()
@@ -238,11 +243,7 @@ async def fly_flip(v: Vehicle, req: FlipRequest) -> FlipResult:
         await asyncio.sleep(HOVER_AFTER_S)
         await v.land()
     except (GcsError, asyncio.CancelledError):
-        if v.armed:
-            with contextlib.suppress(GcsError):
-                log.warning("asking the vehicle to land")
-                v.timeout_s = min(v.timeout_s, 2.0)
-                await v.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, math.nan, math.nan, math.nan, math.nan, what="land")
+        await _land_if_armed(v)
         raise
     result = monitor.result()
     if abs(result.rotation_deg - req.turns * 360.0) > ROTATION_TOLERANCE_DEG:
