@@ -26,11 +26,15 @@ def apply_param_changes(params: ParamRegistry, c: Commander, controller: Control
     cc = controller_config(params, controller)
     kind = controller_kind(params)
     if not retune_core(c.core, cc, altitude_gains(params), kind):
-        q, z, vz = c.core.estimator.q, c.core.estimator.z_m, c.core.estimator.vz_m_s
-        est = c.core.estimator
+        old = c.core
         c.core = build_core(kind, vehicle, cc, altitude_gains(params))
-        c.core.estimator = est
-        c.core.reanchor(reset_controller=True)
-        log.info("rate controller switched to %s (q %s, z %.2f, vz %.2f)", kind, q, z, vz)
+        # Same vehicle, same moment: keep what the estimator knows, where q_d is and how
+        # fast the rotors spin (a reset motor model would lead a full-throttle kick).
+        c.core.estimator = old.estimator
+        c.core.reference = old.reference
+        c.core.motors = old.motors
+        c.core.controller.reset(old.estimator.last_gyro_rad_s)
+        log.info("rate controller switched to %s (z %.2f m, vz %.2f m/s)", kind, old.estimator.z_m,
+                 old.estimator.vz_m_s)
     c.cfg = commander_config(params, vehicle, controller.rate_hz)
     log.info("parameters applied: %s", ", ".join(changed))
