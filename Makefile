@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench venv clean
+.PHONY: demo test bench fuzz venv clean
 
 venv: $(STAMP)
 
@@ -22,6 +22,13 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m benchmarks
+
+# Long robustness runs: 100,000 hostile datagrams at the three links while the vehicle hovers and flips,
+# the message handlers' property tests with 500 examples per message type, the lossy-link sweep.
+fuzz: $(STAMP)
+	$(PY) -m benchmarks.fuzz -n 100000
+	ROBUST_EXAMPLES=500 $(PY) -m pytest -q -p no:cacheprovider tests/test_robust_handlers.py
+	$(PY) -m benchmarks.lossy
 
 clean:
 	rm -rf $(VENV) out

@@ -29,7 +29,7 @@ class CommanderConfig:
     dt_min_s: float = 0.0002
     dt_max_s: float = 0.02
     imu_loss_s: float = 0.05
-    sim_loss_s: float = 1.0
+    sim_loss_s: float = 2.5
     arm_imu_age_s: float = 0.5
     arm_tilt_max_rad: float = math.radians(30.0)
     offboard_loss_s: float = 0.5

@@ -3,8 +3,15 @@
 serve -> startup (config, params, links) -> main loop (one control step per
 HIL_SENSOR, in the datagram callback, so IMU-in to actuator-out never waits
 on the event loop; a telemetry/watchdog tick; a parameter saver) ->
-shutdown (motors to zero, logs flushed and closed). Signal handlers only set
-a flag; a second signal forces exit.
+shutdown (motors to zero, logs flushed and closed; latency.json and
+links.json written). Signal handlers only set a flag; a second signal
+forces exit.
+
+Hostile peers: each datagram is parsed on its own, garbage counted (link.py);
+a signing key or system-id allow-list gates state changes (signing.py); bulk
+replies (parameter lists) are paced through an outbox so ground stations
+cannot hold up an IMU sample; a tick late because the daemon itself was not
+scheduled does not judge the links.
 """
 
 from __future__ import annotations
@@ -26,11 +33,11 @@ from autopilot.controller_config import ControllerConfig, build_core
 from autopilot.flight_log import FlightLog
 from autopilot.gcs_handler import COMPONENT_ID, SYSTEM_ID, GcsHandler, statustext
 from autopilot.link import MavLink, UdpTransport, open_udp
+from autopilot.link_stats import write_link_stats
+from autopilot.param_apply import apply_param_changes
 from autopilot.param_defs import PARAM_DEFS
 from autopilot.param_service import ParamService
 from autopilot.params import ParamRegistry
-from autopilot.link_stats import write_link_stats
-from autopilot.param_apply import apply_param_changes
 from autopilot.signing import SigningGate
 from autopilot.sim_step import SimStepper
 from autopilot.telemetry import Schedule, TelemetryBuilder

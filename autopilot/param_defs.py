@@ -87,5 +87,5 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("FLIP_THR_ELEV", 1.8, 1.0, 3.0, "norm", "Collective during the climb phase as a multiple of the weight"),
     _f("COM_SPOOLUP_TIME", 1.0, 0.0, 5.0, "s", "Rotors idle this long after arming before a takeoff climbs"),
     _f("COM_ARM_TILT", 30.0, 1.0, 90.0, "deg", "Maximum tilt to arm"),
-    _f("COM_SIM_LOSS_T", 1.0, 0.1, 60.0, "s", "Wall time without any IMU sample before the sim link counts as lost"),
+    _f("COM_SIM_LOSS_T", 2.5, 0.1, 60.0, "s", "Wall time without any IMU sample before the sim link counts as lost"),
 )

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from benchmarks import bench_core, bench_link
+from benchmarks import bench_core, bench_link, bench_load
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -23,6 +23,7 @@ def main(argv: list[str] | None = None) -> int:
     rows += bench_core.run(quick=args.quick)
     if not args.skip_udp:
         rows += bench_link.run(quick=args.quick)
+        rows += bench_load.run(quick=args.quick)
     print(bench_core.format_rows(rows))
     return 0
 

@@ -70,7 +70,7 @@ def starved_during_flip(r: LossyFlight) -> bool:
     return any(r.flip_window_s[0] - 0.5 <= t <= r.flip_window_s[1] + 3.0 for t in r.sitl.get("command_gaps", []))
 
 
-def flip(tmp: Path, impair: list[str], daemon_extra: list[str] | None = None, attempts: int = 4) -> LossyFlight:
+def flip(tmp: Path, impair: list[str], daemon_extra: list[str] | None = None, attempts: int = 3) -> LossyFlight:
     """``flight`` again (up to ``attempts`` times) while the machine starved the controller of the CPU during the
     flip: real-time runs on a shared 2-core VM lose it for 30-100 ms now and then (a 20 ms-old command acting
     is the sign, 10 lost datagrams in a row the alternative at 10 % loss), and that is not what is measured."""

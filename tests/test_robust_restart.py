@@ -1,6 +1,6 @@
 """Processes that die mid-flight: the SITL, the daemon, a ground station; the survivors carry on safely.
 
-* SITL killed in flight: the daemon disarms (IMU lost after COM_SIM_LOSS_T of
+* SITL killed in flight: the daemon disarms (IMU lost after COM_SIM_LOSS_T (2.5 s) of
   wall time), and a SITL restarted on the same port is taken as a new time
   base without restarting the daemon: it arms and flies again.
 * Daemon killed in flight: the lockstep SITL keeps resending its sample and
@@ -127,3 +127,20 @@ def test_a_ground_station_killed_mid_offboard_triggers_the_offboard_loss_failsaf
             if gcs.poll() is None:
                 gcs.kill()
                 gcs.wait()
+
+
+def test_a_daemon_paused_longer_than_com_sim_loss_t_in_lockstep_resumes_armed_not_failsafed(tmp_path: Path) -> None:
+    """Its own stall (SIGSTOP, or a VM losing the CPU) is not the plant's silence: no IMU-lost failsafe."""
+    with harness.stack(tmp_path) as s:
+        g = s.gcs
+        g.wait_vehicle()
+        take_off(g)
+        s.daemon.p.send_signal(signal.SIGSTOP)
+        time.sleep(3.0)  # > COM_SIM_LOSS_T (2.5 s) of wall time
+        s.daemon.p.send_signal(signal.SIGCONT)
+        g.heartbeat()
+        for _ in range(3):
+            hb = g.recv("HEARTBEAT", cond=is_vehicle)
+            assert hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED, g.statustexts[-5:]
+        assert not any("IMU lost" in t for t in g.statustexts), g.statustexts
+    assert "daemon loop stalled" in s.daemon.stderr()
