@@ -116,7 +116,8 @@ class Daemon:
     def _comm_counts(self) -> tuple[int, int]:
         rejected = (sum(link.rejected for link in self.links.values()) + self.handler.counters.setpoints_rejected
                     + self.gate.refused_total)
-        return rejected, sum(link.received for link in self.links.values())
+        # Received counts the ground links only: the 500 Hz IMU stream would dilute drop_rate_comm.
+        return rejected, self.links["gcs"].received + self.links["api"].received
 
     def _params_changed(self) -> None:
         self._save_wanted.set()
@@ -190,6 +191,7 @@ class Daemon:
         last_flush = time.monotonic()
         last_sim_hb = 0.0
         last_tick = time.monotonic()
+        last_state = (self.commander.armed, self.commander.mode)
         for text in self._startup_texts:
             self.broadcast(statustext(M.MAV_SEVERITY_WARNING, text))
         while not self.stop.is_set():
@@ -203,6 +205,10 @@ class Daemon:
             last_tick = now
             for ev in self.commander.drain_events():
                 self.broadcast(statustext(int(ev.severity), ev.text))
+            state = (self.commander.armed, self.commander.mode)
+            if state != last_state:  # takeoff done, failsafes, auto-disarm: say so now, not within 1 s
+                last_state = state
+                self.broadcast(self.telemetry.heartbeat())
             imu_text = self.stepper.imu_watch.report(now) if self.stepper is not None else None
             if imu_text is not None:
                 log.warning("%s", imu_text)
