@@ -9,13 +9,13 @@ these calls and back.
 
 from __future__ import annotations
 
-import enum
 import logging
 import math
 from dataclasses import dataclass, field
 
 from autopilot import modes
 from autopilot.commander_config import CommanderConfig
+from autopilot.commander_types import ACCEPTED, CmdResult, Event, LandedState, Result, Severity
 from autopilot.core import CoreOutput, FlightCore, ImuInput, Setpoint
 from autopilot.flip import FlipPhase, FlipSpec
 from autopilot.frames import norm, q_from_euler, q_to_euler, tilt_rad
@@ -24,57 +24,12 @@ from autopilot.modes import OffboardSetpoint, Sticks
 from autopilot.px4_modes import FlightMode
 
 log = logging.getLogger(__name__)
+__all__ = ["ACCEPTED", "CmdResult", "Commander", "Event", "LandedState", "Result", "Severity"]
 
 
-class Result(enum.IntEnum):
-    """MAV_RESULT values."""
-
-    ACCEPTED = 0
-    TEMPORARILY_REJECTED = 1
-    DENIED = 2
-    UNSUPPORTED = 3
-    FAILED = 4
-
-
-class Severity(enum.IntEnum):
-    """MAV_SEVERITY values."""
-
-    CRITICAL = 2
-    WARNING = 4
-    NOTICE = 5
-    INFO = 6
-
-
-@dataclass(frozen=True, slots=True)
-class Event:
-    severity: Severity
-    text: str
-
-
-@dataclass(frozen=True, slots=True)
-class CmdResult:
-    result: Result
-    reason: str = ""
-
-    @property
-    def ok(self) -> bool:
-        return self.result == Result.ACCEPTED
-
-
-ACCEPTED = CmdResult(Result.ACCEPTED)
-FORCE_MAGIC = 21196  # PX4: COMPONENT_ARM_DISARM param2 that forces (dis)arming
 FLIP_QUEUE_HOLD_S = 1.0  # settled hover before a queued flip starts (sensor time)
-LAND_AFTER_FLIP_S = 2.0
-AIRMODE_OFF_ALT_M = 0.5  # landing: below this the collective is never raised for torque  # hover after a flip before landing, when asked to land
-
-
-class LandedState(enum.IntEnum):
-    """MAV_LANDED_STATE values."""
-
-    ON_GROUND = 1
-    IN_AIR = 2
-    TAKEOFF = 3
-    LANDING = 4
+LAND_AFTER_FLIP_S = 2.0  # hover after a flip before landing, when asked to land
+AIRMODE_OFF_ALT_M = 0.5  # landing: below this the collective is never raised for torque
 
 
 @dataclass

@@ -20,7 +20,8 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.commander import CmdResult, Commander, Result, Severity
+from autopilot.commander import Commander
+from autopilot.commander_types import FORCE_MAGIC, CmdResult, Result, Severity
 from autopilot.frames import q_norm, q_normalize
 from autopilot.modes import OffboardKind, OffboardSetpoint, Sticks
 from autopilot.param_service import ParamService
@@ -143,7 +144,7 @@ class GcsHandler:
         if cmd_id == M.MAV_CMD_COMPONENT_ARM_DISARM:
             if not _finite(p[0]) or p[0] not in (0.0, 1.0):
                 return CmdResult(Result.DENIED, "Arm: param1 must be 0 or 1")
-            force = _finite(p[1]) and int(p[1]) == 21196
+            force = _finite(p[1]) and int(p[1]) == FORCE_MAGIC
             return c.arm(wall, force) if p[0] == 1.0 else c.disarm(force)
         if cmd_id == M.MAV_CMD_DO_SET_MODE:
             if not _finite(p[0]) or not (int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):

@@ -117,7 +117,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         return 0
     from sitl.demo import run_demo
 
-    return run_demo(args.out, seed=args.seed)
+    return run_demo(args.out, print, seed=args.seed)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -17,9 +17,10 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
-from sitl.flight_report import load_csv, plot_flight, summarize
+from sitl.flight_report import FlightSummary, load_csv, plot_flight, summarize
 
 log = logging.getLogger(__name__)
 REPO = Path(__file__).resolve().parent.parent
@@ -49,7 +50,21 @@ def _stop(p: subprocess.Popen[bytes]) -> int:
     return p.returncode
 
 
-def run_demo(out: Path, seed: int = 1, turns: float = 2.0, axis: str = "pitch") -> int:
+def format_summary(summary: FlightSummary, turns: float) -> list[str]:
+    rows = [
+        ("rotation achieved", f"{summary.rotation_deg:8.1f}", "deg", f"(commanded {360 * turns:+.0f})"),
+        ("final attitude error (tilt)", f"{summary.final_attitude_error_deg:8.2f}", "deg", "(1 s after rotation)"),
+        ("peak rate error", f"{summary.peak_rate_error_rad_s:8.3f}", "rad/s", "(during rotation)"),
+        ("RMS rate error", f"{summary.rms_rate_error_rad_s:8.3f}", "rad/s", "(during rotation)"),
+        ("altitude lost", f"{summary.altitude_lost_m:8.2f}", "m", "(flip start to lowest point)"),
+        ("lowest altitude in the flip", f"{summary.min_altitude_in_flip_m:8.2f}", "m", ""),
+    ]
+    return [f"{name:<30} {value} {unit:<6} {note}" for name, value, unit, note in rows]
+
+
+def run_demo(out: Path, report: Callable[[str], None], seed: int = 1, turns: float = 2.0,
+             axis: str = "pitch") -> int:
+    """Fly the demo; ``report`` receives the result table (the CLI prints it)."""
     out.mkdir(parents=True, exist_ok=True)
     truth_path = out / "truth.csv"
     log_dir = out / "logs"
@@ -86,22 +101,11 @@ def run_demo(out: Path, seed: int = 1, turns: float = 2.0, axis: str = "pitch") 
     record = load_csv(log_dir / "flight_record.csv")
     summary = summarize(truth, record, axis=0 if axis == "roll" else 1)
     png = plot_flight(truth, record, out / "double_flip.png", f"{turns:+g} {axis} flip over MAVLink (seed {seed})")
-    rows = [
-        ("rotation achieved", f"{summary.rotation_deg:8.1f}", "deg", f"(commanded {360 * turns:+.0f})"),
-        ("final attitude error (tilt)", f"{summary.final_attitude_error_deg:8.2f}", "deg", "(1 s after rotation)"),
-        ("peak rate error", f"{summary.peak_rate_error_rad_s:8.3f}", "rad/s", "(during rotation)"),
-        ("RMS rate error", f"{summary.rms_rate_error_rad_s:8.3f}", "rad/s", "(during rotation)"),
-        ("altitude lost", f"{summary.altitude_lost_m:8.2f}", "m", "(flip start to lowest point)"),
-        ("lowest altitude in the flip", f"{summary.min_altitude_in_flip_m:8.2f}", "m", ""),
-    ]
-    print(f"\nDouble flip over MAVLink/UDP: SITL + daemon + ground station, lockstep, {wall:.1f} s wall")
-    print("-" * 72)
-    for name, value, unit, note in rows:
-        print(f"{name:<30} {value} {unit:<6} {note}")
-    print("-" * 72)
-    print(f"plot:          {png}")
-    print(f"truth log:     {truth_path}")
-    print(f"flight record: {log_dir / 'flight_record.csv'}")
-    print(f"tlogs:         {', '.join(str(p) for p in sorted(log_dir.glob('*.tlog')))}")
-    print(f"process exits: SITL {codes[-1]}, daemon {codes[0]}")
+    lines = [f"\nDouble flip over MAVLink/UDP: SITL + daemon + ground station, lockstep, {wall:.1f} s wall",
+             "-" * 72, *format_summary(summary, turns), "-" * 72,
+             f"plot:          {png}", f"truth log:     {truth_path}",
+             f"flight record: {log_dir / 'flight_record.csv'}",
+             f"tlogs:         {', '.join(str(p) for p in sorted(log_dir.glob('*.tlog')))}",
+             f"process exits: SITL {codes[-1]}, daemon {codes[0]}"]
+    report("\n".join(lines))
     return 0
