@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.frames import Quat, Vec3, q_conj, q_mul, q_rotate_inv
+from autopilot.frames import Quat, Vec3
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,11 +56,34 @@ def adrc_torque(
     torque_max_nm: Vec3,
     gains: AdrcGains,
 ) -> Vec3:
-    """Eqs 10-11: the bounded torque command in body FRD (N m)."""
-    qe = q_mul(q_conj(q_d), q)
-    sgn = 1.0 if qe[0] >= 0.0 else -1.0
-    wr = q_rotate_inv(qe, rate_d_rad_s)
-    wd_dot = q_rotate_inv(qe, rate_d_dot_rad_s2)
+    """Eqs 10-11: the bounded torque command in body FRD (N m).
+
+    The error quaternion and the two R(q~)^T rotations are written out: this
+    runs every control step (frames.q_error / q_rotate_inv give the same numbers).
+    """
+    # q~ = q_d^-1 (x) q (eq 5)
+    aw, ax, ay, az = q_d[0], -q_d[1], -q_d[2], -q_d[3]
+    bw, bx, by, bz = q
+    qw = aw * bw - ax * bx - ay * by - az * bz
+    qx = aw * bx + ax * bw + ay * bz - az * by
+    qy = aw * by - ax * bz + ay * bw + az * bx
+    qz = aw * bz + ax * by - ay * bx + az * bw
+    sgn = 1.0 if qw >= 0.0 else -1.0
+    # R(q~)^T v = v + 2w (u x v) + 2 u x (u x v) with u = -q~v (the conjugate's vector part)
+    ux, uy, uz = -qx, -qy, -qz
+    vx, vy, vz = rate_d_rad_s
+    tx_ = 2.0 * (uy * vz - uz * vy)
+    ty_ = 2.0 * (uz * vx - ux * vz)
+    tz_ = 2.0 * (ux * vy - uy * vx)
+    wr = (vx + qw * tx_ + (uy * tz_ - uz * ty_), vy + qw * ty_ + (uz * tx_ - ux * tz_),
+          vz + qw * tz_ + (ux * ty_ - uy * tx_))
+    vx, vy, vz = rate_d_dot_rad_s2
+    tx_ = 2.0 * (uy * vz - uz * vy)
+    ty_ = 2.0 * (uz * vx - ux * vz)
+    tz_ = 2.0 * (ux * vy - uy * vx)
+    wd_dot = (vx + qw * tx_ + (uy * tz_ - uz * ty_), vy + qw * ty_ + (uz * tx_ - ux * tz_),
+              vz + qw * tz_ + (ux * ty_ - uy * tx_))
+    qe = (qw, qx, qy, qz)
     ex = rate_rad_s[0] - wr[0]
     ey = rate_rad_s[1] - wr[1]
     ez = rate_rad_s[2] - wr[2]

@@ -32,6 +32,15 @@ class Allocation:
     saturated: bool  # something was cut to fit
 
 
+def _yaw_fit(base: float, y: float, lo: float, hi: float) -> float:
+    """Largest fraction (<= 1) of the yaw share y that keeps base + y within [lo, hi]."""
+    if y > 0.0 and base + y > hi:
+        return (hi - base) / y
+    if y < 0.0 and base + y < lo:
+        return (lo - base) / y
+    return 1.0
+
+
 class Allocator:
     __slots__ = ("_a", "_km", "_tmax", "_pos", "_yaw", "_signs", "_lo0", "_hi0")
 
@@ -120,19 +129,18 @@ class Allocator:
         b1, b2, b3, b4 = c + r1, c + r2, c + r3, c + r4
         y1, y2, y3, y4 = s1 * ys, s2 * ys, s3 * ys, s4 * ys
         if not (l1 <= b1 + y1 <= h1 and l2 <= b2 + y2 <= h2 and l3 <= b3 + y3 <= h3 and l4 <= b4 + y4 <= h4):
-            for base, y, lo_i, hi_i in ((b1, y1, l1, h1), (b2, y2, l2, h2), (b3, y3, l3, h3), (b4, y4, l4, h4)):
-                if y > 0.0 and base + y > hi_i:
-                    k = min(k, (hi_i - base) / y)
-                elif y < 0.0 and base + y < lo_i:
-                    k = min(k, (lo_i - base) / y)
+            k = min(_yaw_fit(b1, y1, l1, h1), _yaw_fit(b2, y2, l2, h2), _yaw_fit(b3, y3, l3, h3),
+                    _yaw_fit(b4, y4, l4, h4))
         if k < 1.0:
             saturated = True
             k = k if k > 0.0 else 0.0
         ky = k * ys
-        t1 = min(max(c + r1 + s1 * ky, 0.0), tmax)
-        t2 = min(max(c + r2 + s2 * ky, 0.0), tmax)
-        t3 = min(max(c + r3 + s3 * ky, 0.0), tmax)
-        t4 = min(max(c + r4 + s4 * ky, 0.0), tmax)
+        t1, t2, t3, t4 = b1 + s1 * ky, b2 + s2 * ky, b3 + s3 * ky, b4 + s4 * ky
+        # Round-off can step a hair outside [0, T_max]; the sqrt below must not see it.
+        t1 = 0.0 if t1 < 0.0 else (tmax if t1 > tmax else t1)
+        t2 = 0.0 if t2 < 0.0 else (tmax if t2 > tmax else t2)
+        t3 = 0.0 if t3 < 0.0 else (tmax if t3 > tmax else t3)
+        t4 = 0.0 if t4 < 0.0 else (tmax if t4 > tmax else t4)
         inv = 1.0 / tmax
         sq = math.sqrt
         thrusts = (t1, t2, t3, t4)

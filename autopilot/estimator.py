@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, cross, norm, q_integrate, q_rotate, q_rotate_inv
+from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, norm, q_integrate, q_rotate
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,12 +110,16 @@ class Estimator:
         if trusted and a_norm > 0.0:
             # Measured up vs the up the current estimate predicts, both in body (Mahony).
             # The specific force at rest points up (away from gravity): it is the measured "up".
-            up_meas = (accel_m_s2[0] / a_norm, accel_m_s2[1] / a_norm, accel_m_s2[2] / a_norm)
-            up_pred = q_rotate_inv(self.q, (0.0, 0.0, -1.0))
-            c = cross(up_meas, up_pred)
-            k = g.accel_gain_1_s * min(1.0, self._trusted_s / g.accel_fade_in_s) if g.accel_fade_in_s > 0 \
-                else g.accel_gain_1_s
-            w = (w[0] + k * c[0], w[1] + k * c[1], w[2] + k * c[2])
+            inv = 1.0 / a_norm
+            mx, my, mz = ax * inv, ay * inv, az * inv
+            # Predicted up in body: -R(q)^T e3, the negated third row of R (eq 3).
+            qw, qx, qy, qz = self.q
+            px = -2.0 * (qx * qz - qw * qy)
+            py = -2.0 * (qy * qz + qw * qx)
+            pz = -(1.0 - 2.0 * (qx * qx + qy * qy))
+            fade = g.accel_fade_in_s
+            k = g.accel_gain_1_s * (min(1.0, self._trusted_s / fade) if fade > 0 else 1.0)
+            w = (w[0] + k * (my * pz - mz * py), w[1] + k * (mz * px - mx * pz), w[2] + k * (mx * py - my * px))
         self.q = q_integrate(self.q, w, dt_s)
         self._update_vertical(accel_m_s2, baro_alt_m, dt_s)
         return Estimate(self.q, gyro_rad_s, self.z_m, self.vz_m_s, trusted)

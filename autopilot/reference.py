@@ -62,11 +62,15 @@ class ReferenceGenerator:
     def attitude_step(self, q_target: Quat, gain_1_s: Vec3, rate_max_rad_s: Vec3, dt_s: float) -> None:
         """Steer q_d towards q_target with a bounded rate, then integrate as in rate_step."""
         e = q_mul(q_conj(self.q_d), q_normalize(q_target))
-        sgn = 1.0 if e[0] >= 0.0 else -1.0
+        k = 2.0 if e[0] >= 0.0 else -2.0
         # 2 sign(e0) e_v ~ rotation vector of the error for small angles, bounded for large.
-        w = tuple(max(-rate_max_rad_s[i], min(rate_max_rad_s[i], 2.0 * sgn * e[i + 1] * gain_1_s[i]))
-                  for i in range(3))
-        self.rate_step((w[0], w[1], w[2]), None, dt_s)
+        gx, gy, gz = gain_1_s
+        mx, my, mz = rate_max_rad_s
+        wx, wy, wz = k * e[1] * gx, k * e[2] * gy, k * e[3] * gz
+        wx = mx if wx > mx else (-mx if wx < -mx else wx)
+        wy = my if wy > my else (-my if wy < -my else wy)
+        wz = mz if wz > mz else (-mz if wz < -mz else wz)
+        self.rate_step((wx, wy, wz), None, dt_s)
 
 
 def rate_from_sticks(stick: float, rate_max_rad_s: float, expo: float) -> float:
