@@ -45,6 +45,15 @@ def _finite(x: float) -> float:
     return x if math.isfinite(x) else 0.0
 
 
+def _rotate_back(w: float, ux: float, uy: float, uz: float, v: Vec3) -> Vec3:
+    """R(q~)^T v = v + 2w (u x v) + 2 u x (u x v), u = -q~v (the conjugate's vector part)."""
+    vx, vy, vz = v
+    tx = 2.0 * (uy * vz - uz * vy)
+    ty = 2.0 * (uz * vx - ux * vz)
+    tz = 2.0 * (ux * vy - uy * vx)
+    return (vx + w * tx + (uy * tz - uz * ty), vy + w * ty + (uz * tx - ux * tz), vz + w * tz + (ux * ty - uy * tx))
+
+
 def adrc_torque(
     q: Quat,
     rate_rad_s: Vec3,
@@ -69,20 +78,8 @@ def adrc_torque(
     qy = aw * by - ax * bz + ay * bw + az * bx
     qz = aw * bz + ax * by - ay * bx + az * bw
     sgn = 1.0 if qw >= 0.0 else -1.0
-    # R(q~)^T v = v + 2w (u x v) + 2 u x (u x v) with u = -q~v (the conjugate's vector part)
-    ux, uy, uz = -qx, -qy, -qz
-    vx, vy, vz = rate_d_rad_s
-    tx_ = 2.0 * (uy * vz - uz * vy)
-    ty_ = 2.0 * (uz * vx - ux * vz)
-    tz_ = 2.0 * (ux * vy - uy * vx)
-    wr = (vx + qw * tx_ + (uy * tz_ - uz * ty_), vy + qw * ty_ + (uz * tx_ - ux * tz_),
-          vz + qw * tz_ + (ux * ty_ - uy * tx_))
-    vx, vy, vz = rate_d_dot_rad_s2
-    tx_ = 2.0 * (uy * vz - uz * vy)
-    ty_ = 2.0 * (uz * vx - ux * vz)
-    tz_ = 2.0 * (ux * vy - uy * vx)
-    wd_dot = (vx + qw * tx_ + (uy * tz_ - uz * ty_), vy + qw * ty_ + (uz * tx_ - ux * tz_),
-              vz + qw * tz_ + (ux * ty_ - uy * tx_))
+    wr = _rotate_back(qw, -qx, -qy, -qz, rate_d_rad_s)
+    wd_dot = _rotate_back(qw, -qx, -qy, -qz, rate_d_dot_rad_s2)
     qe = (qw, qx, qy, qz)
     ex = rate_rad_s[0] - wr[0]
     ey = rate_rad_s[1] - wr[1]

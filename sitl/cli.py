@@ -100,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_serve(args: argparse.Namespace) -> int:
     from sitl.serve import run
 
-    return run(serve_config.from_args(args))
+    return run(serve_config.from_args(args), lambda line: print(line, flush=True))
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

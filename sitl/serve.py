@@ -34,6 +34,8 @@ several times cheaper per round trip (shared/design/performance-notes.md).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import json
 import logging
 import signal
@@ -98,7 +100,8 @@ class PlantServer:
         self.port = self.sock.getsockname()[1]
 
     # -- lifecycle -------------------------------------------------------------------------------------------
-    def serve(self) -> int:
+    def serve(self, announce: Callable[[str], None]) -> int:
+        """``announce`` gets the one stdout line tests and scripts read the port from."""
         try:
             truth = TruthLog(self.cfg.truth_log)
         except OSError as exc:
@@ -106,7 +109,7 @@ class PlantServer:
             raise ConfigError(f"--truth-log {self.cfg.truth_log}: {exc.strerror or exc}") from None
         previous = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
         try:
-            print(f"SITL listening on {self.cfg.host}:{self.port}", flush=True)
+            announce(f"SITL listening on {self.cfg.host}:{self.port}")
             sim = self.sim
             log.info("serving %s at %g Hz for %d steps, seed %d, %s, speed %g", sim.name, sim.rate_hz,
                      sim.n_steps, sim.seed, "lockstep" if self.cfg.lockstep else "free-running", self.cfg.speed)
@@ -268,6 +271,6 @@ class PlantServer:
                 last_tx = now
 
 
-def run(cfg: ServeConfig) -> int:
+def run(cfg: ServeConfig, announce: Callable[[str], None]) -> int:
     """Serve until the duration elapses or a signal arrives; ConfigError for bad config."""
-    return PlantServer(cfg).serve()
+    return PlantServer(cfg).serve(announce)
