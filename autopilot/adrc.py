@@ -41,19 +41,6 @@ def sat(x: float, a: float) -> float:
     return x
 
 
-def _finite(x: float) -> float:
-    return x if math.isfinite(x) else 0.0
-
-
-def _rotate_back(w: float, ux: float, uy: float, uz: float, v: Vec3) -> Vec3:
-    """R(q~)^T v = v + 2w (u x v) + 2 u x (u x v), u = -q~v (the conjugate's vector part)."""
-    vx, vy, vz = v
-    tx = 2.0 * (uy * vz - uz * vy)
-    ty = 2.0 * (uz * vx - ux * vz)
-    tz = 2.0 * (ux * vy - uy * vx)
-    return (vx + w * tx + (uy * tz - uz * ty), vy + w * ty + (uz * tx - ux * tz), vz + w * tz + (ux * ty - uy * tx))
-
-
 def adrc_torque(
     q: Quat,
     rate_rad_s: Vec3,
@@ -67,8 +54,10 @@ def adrc_torque(
 ) -> Vec3:
     """Eqs 10-11: the bounded torque command in body FRD (N m).
 
-    The error quaternion and the two R(q~)^T rotations are written out: this
-    runs every control step (frames.q_error / q_rotate_inv give the same numbers).
+    Written out (error quaternion, both R(q~)^T rotations, the saturations):
+    this runs every control step and each helper call costs as much as its
+    arithmetic. frames.q_error / q_rotate_inv and ``sat`` give the same numbers
+    (tests/test_core_bounds.py checks it).
     """
     # q~ = q_d^-1 (x) q (eq 5)
     aw, ax, ay, az = q_d[0], -q_d[1], -q_d[2], -q_d[3]
@@ -77,28 +66,44 @@ def adrc_torque(
     qx = aw * bx + ax * bw + ay * bz - az * by
     qy = aw * by - ax * bz + ay * bw + az * bx
     qz = aw * bz + ax * by - ay * bx + az * bw
-    sgn = 1.0 if qw >= 0.0 else -1.0
-    wr = _rotate_back(qw, -qx, -qy, -qz, rate_d_rad_s)
-    wd_dot = _rotate_back(qw, -qx, -qy, -qz, rate_d_dot_rad_s2)
-    qe = (qw, qx, qy, qz)
-    ex = rate_rad_s[0] - wr[0]
-    ey = rate_rad_s[1] - wr[1]
-    ez = rate_rad_s[2] - wr[2]
+    # R(q~)^T v = v + 2w (u x v) + 2 u x (u x v), u = -q~v, for v = w_d and w_d_dot.
+    ux, uy, uz = -qx, -qy, -qz
+    vx, vy, vz = rate_d_rad_s
+    tx = 2.0 * (uy * vz - uz * vy)
+    ty = 2.0 * (uz * vx - ux * vz)
+    tz = 2.0 * (ux * vy - uy * vx)
+    rx = vx + qw * tx + (uy * tz - uz * ty)
+    ry = vy + qw * ty + (uz * tx - ux * tz)
+    rz = vz + qw * tz + (ux * ty - uy * tx)
+    vx, vy, vz = rate_d_dot_rad_s2
+    tx = 2.0 * (uy * vz - uz * vy)
+    ty = 2.0 * (uz * vx - ux * vz)
+    tz = 2.0 * (ux * vy - uy * vx)
+    dx = vx + qw * tx + (uy * tz - uz * ty)
+    dy = vy + qw * ty + (uz * tx - ux * tz)
+    dz = vz + qw * tz + (ux * ty - uy * tx)
+    ex = rate_rad_s[0] - rx
+    ey = rate_rad_s[1] - ry
+    ez = rate_rad_s[2] - rz
     lam = gains.lambda_1_s
-    rho = gains.rho_1_s * sgn
+    rho = gains.rho_1_s if qw >= 0.0 else -gains.rho_1_s  # sign(q~0): the short way round
     n = gains.sat_n_rad_s2
-    j = inertia_kg_m2
+    jx, jy, jz = inertia_kg_m2
+    zx, zy, zz = zeta_hat_nm
+    mx, my, mz = torque_max_nm
+    # sat_N(lambda s), eq 9 as corrected.
+    sx = lam * (ex + rho * qx)
+    sx = n if sx > n else (-n if sx < -n else sx)
+    sy = lam * (ey + rho * qy)
+    sy = n if sy > n else (-n if sy < -n else sy)
+    sz = lam * (ez + rho * qz)
+    sz = n if sz > n else (-n if sz < -n else sz)
     # d/dt (R~^T w_d) = R~^T w_d_dot - w~ x w_r: feed-forward of the reference.
-    ffx = wd_dot[0] - (ey * wr[2] - ez * wr[1])
-    ffy = wd_dot[1] - (ez * wr[0] - ex * wr[2])
-    ffz = wd_dot[2] - (ex * wr[1] - ey * wr[0])
-    tx = -j[0] * sat(lam * (ex + rho * qe[1]), n) - zeta_hat_nm[0] + j[0] * ffx
-    ty = -j[1] * sat(lam * (ey + rho * qe[2]), n) - zeta_hat_nm[1] + j[1] * ffy
-    tz = -j[2] * sat(lam * (ez + rho * qe[3]), n) - zeta_hat_nm[2] + j[2] * ffz
-    # sat() passes NaN through (both comparisons false): zero it so the bound holds.
-    return (
-        sat(_finite(tx), torque_max_nm[0]),
-        sat(_finite(ty), torque_max_nm[1]),
-        sat(_finite(tz), torque_max_nm[2]),
-    )
-
+    ox = -jx * sx - zx + jx * (dx - (ey * rz - ez * ry))
+    oy = -jy * sy - zy + jy * (dy - (ez * rx - ex * rz))
+    oz = -jz * sz - zz + jz * (dz - (ex * ry - ey * rx))
+    # x - x is 0 only for finite x: NaN and inf become zero torque, so the bound holds.
+    ox = 0.0 if ox - ox != 0.0 else (mx if ox > mx else (-mx if ox < -mx else ox))
+    oy = 0.0 if oy - oy != 0.0 else (my if oy > my else (-my if oy < -my else oy))
+    oz = 0.0 if oz - oz != 0.0 else (mz if oz > mz else (-mz if oz < -mz else oz))
+    return (ox, oy, oz)

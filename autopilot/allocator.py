@@ -19,7 +19,6 @@ import math
 from dataclasses import dataclass
 
 from autopilot.frames import Vec3
-from autopilot.motor_model import torque_from_thrusts
 from autopilot.vehicle import Vehicle
 
 
@@ -41,8 +40,22 @@ def _yaw_fit(base: float, y: float, lo: float, hi: float) -> float:
     return 1.0
 
 
+def _pair_k(k: float, ra: float, rb: float, lo_a: float, hi_a: float, lo_b: float, hi_b: float) -> float:
+    """min(k, largest scale s with lo_a - s ra <= hi_b - s rb and lo_b - s rb <= hi_a - s ra)."""
+    d = rb - ra
+    if d > 1e-12:
+        kk = (hi_b - lo_a) / d
+        return kk if kk < k else k
+    if d < -1e-12:
+        kk = (hi_a - lo_b) / (ra - rb)
+        return kk if kk < k else k
+    return k
+
+
 class Allocator:
-    __slots__ = ("_a", "_km", "_tmax", "_pos", "_yaw", "_signs", "_lo0", "_hi0")
+    """Per-rotor geometry as plain floats in slots: allocate runs every control step."""
+
+    __slots__ = ("_a", "_km", "_tmax", "_pos", "_yaw", "_signs", "_lo0", "_hi0", "_geom")
 
     def __init__(self, vehicle: Vehicle) -> None:
         self._a = vehicle.arm_length_m / math.sqrt(2.0)
@@ -53,6 +66,10 @@ class Allocator:
         self._signs = tuple((p[0] / self._a, p[1] / self._a) for p in self._pos)
         self._lo0 = (0.0, 0.0, 0.0, 0.0)
         self._hi0 = (self._tmax,) * 4
+        (sx1, sy1), (sx2, sy2), (sx3, sy3), (sx4, sy4) = self._signs
+        # Everything allocate() needs, in the order it unpacks it.
+        self._geom = (sx1, sy1, sx2, sy2, sx3, sy3, sx4, sy4, 1.0 / (4.0 * self._a), *self._yaw,
+                      *(p[0] for p in self._pos), *(p[1] for p in self._pos), self._km, self._tmax)
 
     @property
     def rotor_thrust_max_n(self) -> float:
@@ -68,7 +85,7 @@ class Allocator:
         the four rotors: this runs every control step.
         """
         tx, ty, tz = torque_nm
-        if not (math.isfinite(thrust_n) and math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
+        if not math.isfinite(thrust_n + tx + ty + tz):
             return Allocation((0.0, 0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0), True)
         # Far beyond any rotor's reach either way; clamping first keeps the arithmetic finite.
         big = 1e6
@@ -76,13 +93,12 @@ class Allocator:
         tx = tx if -big < tx < big else math.copysign(big, tx)
         ty = ty if -big < ty < big else math.copysign(big, ty)
         tz = tz if -big < tz < big else math.copysign(big, tz)
-        tmax = self._tmax
+        (sx1, sy1, sx2, sy2, sx3, sy3, sx4, sy4, k4a, s1, s2, s3, s4,
+         px1, px2, px3, px4, py1, py2, py3, py4, km, tmax) = self._geom
         lo, hi = bounds_n if bounds_n is not None else (self._lo0, self._hi0)
         l1, l2, l3, l4 = lo
         h1, h2, h3, h4 = hi
         # Roll/pitch share of each rotor: tau_x = sum(-y_i T_i), tau_y = sum(x_i T_i).
-        k4a = 1.0 / (4.0 * self._a)
-        (sx1, sy1), (sx2, sy2), (sx3, sy3), (sx4, sy4) = self._signs
         r1 = (sx1 * ty - sy1 * tx) * k4a
         r2 = (sx2 * ty - sy2 * tx) * k4a
         r3 = (sx3 * ty - sy3 * tx) * k4a
@@ -92,15 +108,12 @@ class Allocator:
         c_hi = min(h1 - r1, h2 - r2, h3 - r3, h4 - r4)
         if c_lo > c_hi:
             # No collective fits: the largest k < 1 with lo_i - k r_i <= hi_j - k r_j for all pairs.
-            rp, lo_t, hi_t = (r1, r2, r3, r4), lo, hi
-            k = 1.0
-            for a in range(4):
-                for b in range(4):
-                    d = rp[b] - rp[a]
-                    if d > 1e-12:
-                        kk = (hi_t[b] - lo_t[a]) / d
-                        if kk < k:
-                            k = kk
+            k = _pair_k(1.0, r1, r2, l1, h1, l2, h2)
+            k = _pair_k(k, r1, r3, l1, h1, l3, h3)
+            k = _pair_k(k, r1, r4, l1, h1, l4, h4)
+            k = _pair_k(k, r2, r3, l2, h2, l3, h3)
+            k = _pair_k(k, r2, r4, l2, h2, l4, h4)
+            k = _pair_k(k, r3, r4, l3, h3, l4, h4)
             k = k if k > 0.0 else 0.0
             r1, r2, r3, r4 = r1 * k, r2 * k, r3 * k, r4 * k
             saturated = True
@@ -123,18 +136,18 @@ class Allocator:
         elif c > c_hi:
             c, saturated = (c_hi if c_hi > c_lo else c_lo), True
         # Yaw last: the largest fraction of it that keeps every rotor in range.
-        ys = tz / (4.0 * self._km) if self._km > 0 else 0.0
-        s1, s2, s3, s4 = self._yaw
-        k = 1.0
+        ys = tz / (4.0 * km) if km > 0 else 0.0
         b1, b2, b3, b4 = c + r1, c + r2, c + r3, c + r4
         y1, y2, y3, y4 = s1 * ys, s2 * ys, s3 * ys, s4 * ys
-        if not (l1 <= b1 + y1 <= h1 and l2 <= b2 + y2 <= h2 and l3 <= b3 + y3 <= h3 and l4 <= b4 + y4 <= h4):
+        if l1 <= b1 + y1 <= h1 and l2 <= b2 + y2 <= h2 and l3 <= b3 + y3 <= h3 and l4 <= b4 + y4 <= h4:
+            ky = ys
+        else:
             k = min(_yaw_fit(b1, y1, l1, h1), _yaw_fit(b2, y2, l2, h2), _yaw_fit(b3, y3, l3, h3),
                     _yaw_fit(b4, y4, l4, h4))
-        if k < 1.0:
-            saturated = True
-            k = k if k > 0.0 else 0.0
-        ky = k * ys
+            if k < 1.0:
+                saturated = True
+                k = k if k > 0.0 else 0.0
+            ky = k * ys
         t1, t2, t3, t4 = b1 + s1 * ky, b2 + s2 * ky, b3 + s3 * ky, b4 + s4 * ky
         # Round-off can step a hair outside [0, T_max]; the sqrt below must not see it.
         t1 = 0.0 if t1 < 0.0 else (tmax if t1 > tmax else t1)
@@ -143,10 +156,16 @@ class Allocator:
         t4 = 0.0 if t4 < 0.0 else (tmax if t4 > tmax else t4)
         inv = 1.0 / tmax
         sq = math.sqrt
-        thrusts = (t1, t2, t3, t4)
-        delivered = torque_from_thrusts(thrusts, self._pos, self._yaw, self._km)
+        # Delivered torque, as torque_from_thrusts computes it (written out here).
+        delivered = (-(py1 * t1 + py2 * t2 + py3 * t3 + py4 * t4), px1 * t1 + px2 * t2 + px3 * t3 + px4 * t4,
+                     km * (s1 * t1 + s2 * t2 + s3 * t3 + s4 * t4))
         return Allocation((sq(t1 * inv), sq(t2 * inv), sq(t3 * inv), sq(t4 * inv)), t1 + t2 + t3 + t4,
                           delivered, saturated)
 
     def torque_of(self, thrusts: tuple[float, float, float, float]) -> Vec3:
-        return torque_from_thrusts(thrusts, self._pos, self._yaw, self._km)
+        """Body torque of four rotor thrusts (N): arm moments and drag torques, written out."""
+        t1, t2, t3, t4 = thrusts
+        g = self._geom
+        py1, py2, py3, py4 = g[17], g[18], g[19], g[20]
+        return (-(py1 * t1 + py2 * t2 + py3 * t3 + py4 * t4), g[13] * t1 + g[14] * t2 + g[15] * t3 + g[16] * t4,
+                g[21] * (g[9] * t1 + g[10] * t2 + g[11] * t3 + g[12] * t4))

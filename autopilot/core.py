@@ -76,6 +76,8 @@ class CoreOutput:
 
 
 MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
+# Enum members bound once: RefKind.RATE looks the member up through the enum's metaclass, ~8x a global.
+_RATE, _ALTITUDE, _VELOCITY = RefKind.RATE, ThrustKind.ALTITUDE, ThrustKind.VELOCITY
 DT_MIN_S = 1e-7  # steps outside [0.1 us, 1 s] are not a control loop: refused, motors off
 DT_MAX_S = 1.0
 
@@ -120,35 +122,38 @@ class FlightCore:
                               self.reference.q_d, self.reference.rate_d_rad_s, self.controller.zeta_hat_nm, False)
         est = self.estimator.update(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, dt_s)
         ref = self.reference
-        if sp.ref == RefKind.RATE:
+        if sp.ref == _RATE:
             ref.rate_step(sp.rate_rad_s, sp.rate_dot_rad_s2, dt_s)
         else:
             ag = self.attitude_gains
             ref.attitude_step(sp.q_target, ag.gain_1_s, ag.rate_max_rad_s, dt_s)
-        torque = self.controller.update(
-            RateInput(est.q, est.rate_rad_s, ref.q_d, ref.rate_d_rad_s, ref.rate_d_dot_rad_s2), dt_s)
         q = est.q
-        tilt_cos = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
-        if sp.thrust == ThrustKind.ALTITUDE:
+        torque = self.controller.update(
+            RateInput(q, est.rate_rad_s, ref.q_d, ref.rate_d_rad_s, ref.rate_d_dot_rad_s2), dt_s)
+        kind = sp.thrust
+        if kind == _ALTITUDE:
+            tilt_cos = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
             thrust = self.altitude.thrust_for_altitude(sp.z_sp_m, est.z_m, est.vz_m_s, tilt_cos, dt_s)
-        elif sp.thrust == ThrustKind.VELOCITY:
+        elif kind == _VELOCITY:
+            tilt_cos = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
             thrust = self.altitude.thrust_for_velocity(sp.vz_sp_m_s, est.vz_m_s, tilt_cos, dt_s)
         else:
             thrust = sp.thrust_n if math.isfinite(sp.thrust_n) else 0.0
+        motors = self.motors
+        lead = sp.airmode
         if sp.motors_on:
+            bounds = motors.reachable_thrust_n(dt_s, lead)
             # Yaw is not led: a rotor's spin-up reaction torque (J_r dOmega/dt) is
             # tens of times its drag torque, so a one-step lead on the yaw split
             # turns the yaw loop into a two-sample limit cycle. The yaw share
             # goes through the motor lag, as it would without lead.
-            a = self.motors.lag_alpha(dt_s)
-            self._yaw_nm += a * (torque[2] - self._yaw_nm)
-            alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm),
-                                            self.motors.reachable_thrust_n(dt_s, lead=sp.airmode), sp.airmode)
+            self._yaw_nm += motors.led_lag_alpha * (torque[2] - self._yaw_nm)
+            alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm), bounds, lead)
         else:
             alloc = Allocation(MOTORS_OFF, 0.0, ZERO3, False)
         # No lead near the ground (airmode off): from stopped rotors a one-step lead
         # would kick full throttle at arming.
-        cmd, thrusts, yaw_react_nm = self.motors.command(alloc.motor_cmd, dt_s, lead=sp.airmode)
+        cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
         acting = self.allocator.torque_of(thrusts)
         self.controller.push_delivered(alloc.torque_nm, (acting[0], acting[1], acting[2] + yaw_react_nm))
         return CoreOutput(cmd, torque, alloc, est, ref.q_d, ref.rate_d_rad_s,

@@ -137,7 +137,8 @@ class Eso:
         self._dt_s = dt_s
 
     def update(self, rate_meas_rad_s: Vec3, dt_s: float) -> Vec3:
-        """Advance one sample with a new rate measurement; returns zeta^ (N m).
+        """Advance one sample with a new rate measurement; returns the disturbance
+        to cancel over the coming interval (``zeta_for_control_nm``, N m).
 
         Uses the torque recorded by ``push_delivered`` at the previous step as
         the input that acted over the interval just ended.
@@ -157,9 +158,10 @@ class Eso:
             py = wy + h * (ty * iy + zs[1])
             pz = wz + h * (tz * iz + zs[2])
             ex, ey, ez = mx - px, my - py, mz - pz
-            zs[0] += l2 * ex
-            zs[1] += l2 * ey
-            zs[2] += l2 * ez
+            z0 = zs[0] + l2 * ex
+            z1 = zs[1] + l2 * ey
+            z2 = zs[2] + l2 * ez
+            d0 = d1 = d2 = 0.0
         else:
             l1, l2, l3 = self._l
             hh = 0.5 * h * h
@@ -168,20 +170,24 @@ class Eso:
             py = wy + h * (ty * iy + zs[1]) + hh * dy
             pz = wz + h * (tz * iz + zs[2]) + hh * dz
             ex, ey, ez = mx - px, my - py, mz - pz
-            zs[0] += h * dx + l2 * ex
-            zs[1] += h * dy + l2 * ey
-            zs[2] += h * dz + l2 * ez
-            zds[0] = dx + l3 * ex
-            zds[1] = dy + l3 * ey
-            zds[2] = dz + l3 * ez
+            z0 = zs[0] + (h * dx + l2 * ex)
+            z1 = zs[1] + (h * dy + l2 * ey)
+            z2 = zs[2] + (h * dz + l2 * ez)
+            d0 = dx + l3 * ex
+            d1 = dy + l3 * ey
+            d2 = dz + l3 * ez
         nx, ny, nz = px + l1 * ex, py + l1 * ey, pz + l1 * ez
         # A sum is finite only if every term is: one check instead of nine.
-        if not math.isfinite(nx + ny + nz + zs[0] + zs[1] + zs[2] + zds[0] + zds[1] + zds[2]):
+        if not math.isfinite(nx + ny + nz + z0 + z1 + z2 + d0 + d1 + d2):
             # A non-finite sample must not poison the observer for good.
             self.reset(rate_meas_rad_s if math.isfinite(mx + my + mz) else ZERO3)
-        else:
-            self.rate_hat = (nx, ny, nz)
-        return self.zeta_hat_nm
+            return self.zeta_for_control_nm()
+        self.rate_hat = (nx, ny, nz)
+        zs[0], zs[1], zs[2] = z0, z1, z2
+        zds[0], zds[1], zds[2] = d0, d1, d2
+        j = self._inertia
+        k = self._horizon_s
+        return ((z0 + k * d0) * j[0], (z1 + k * d1) * j[1], (z2 + k * d2) * j[2])
 
     def push_delivered(self, torque_nm: Vec3) -> None:
         """Record the torque that will act over the coming interval (input to the next update)."""

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, norm, q_integrate, q_rotate
+from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, norm, q_integrate
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,44 +97,47 @@ class Estimator:
         prev = self._prev_gyro if self._prev_gyro is not None else gyro_rad_s
         self._prev_gyro = gyro_rad_s
         gx, gy, gz = gyro_rad_s
-        w = (0.5 * (prev[0] + gx), 0.5 * (prev[1] + gy), 0.5 * (prev[2] + gz))
+        wx, wy, wz = 0.5 * (prev[0] + gx), 0.5 * (prev[1] + gy), 0.5 * (prev[2] + gz)
         ax, ay, az = accel_m_s2
         a_norm = math.sqrt(ax * ax + ay * ay + az * az)
+        gate = g.rate_gate_rad_s
         trusted = (abs(a_norm / g.gravity_m_s2 - 1.0) < g.accel_trust_band_g
-                   and gx * gx + gy * gy + gz * gz < g.rate_gate_rad_s * g.rate_gate_rad_s)
+                   and gx * gx + gy * gy + gz * gz < gate * gate)
         self.accel_trusted = trusted
         # A thrust-only accelerometer cannot tell tilt from horizontal
         # acceleration; after a maneuver, the fade-in keeps the correction from
         # dragging a still-tilted estimate to level before the vehicle is.
-        self._trusted_s = self._trusted_s + dt_s if trusted else 0.0
-        if trusted and a_norm > 0.0:
-            # Measured up vs the up the current estimate predicts, both in body (Mahony).
-            # The specific force at rest points up (away from gravity): it is the measured "up".
-            inv = 1.0 / a_norm
-            mx, my, mz = ax * inv, ay * inv, az * inv
-            # Predicted up in body: -R(q)^T e3, the negated third row of R (eq 3).
-            qw, qx, qy, qz = self.q
-            px = -2.0 * (qx * qz - qw * qy)
-            py = -2.0 * (qy * qz + qw * qx)
-            pz = -(1.0 - 2.0 * (qx * qx + qy * qy))
-            fade = g.accel_fade_in_s
-            k = g.accel_gain_1_s * (min(1.0, self._trusted_s / fade) if fade > 0 else 1.0)
-            w = (w[0] + k * (my * pz - mz * py), w[1] + k * (mz * px - mx * pz), w[2] + k * (mx * py - my * px))
-        self.q = q_integrate(self.q, w, dt_s)
-        self._update_vertical(accel_m_s2, baro_alt_m, dt_s)
-        return Estimate(self.q, gyro_rad_s, self.z_m, self.vz_m_s, trusted)
-
-    def _update_vertical(self, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float) -> None:
-        g = self.gains
-        if baro_alt_m is not None and math.isfinite(baro_alt_m):
+        if trusted:
+            self._trusted_s += dt_s
+            if a_norm > 0.0:
+                # Measured up vs the up the current estimate predicts, both in body (Mahony).
+                # The specific force at rest points up (away from gravity): it is the measured "up".
+                inv = 1.0 / a_norm
+                mx, my, mz = ax * inv, ay * inv, az * inv
+                # Predicted up in body: -R(q)^T e3, the negated third row of R (eq 3).
+                qw, qx, qy, qz = self.q
+                px = -2.0 * (qx * qz - qw * qy)
+                py = -2.0 * (qy * qz + qw * qx)
+                pz = -(1.0 - 2.0 * (qx * qx + qy * qy))
+                fade = g.accel_fade_in_s
+                k = g.accel_gain_1_s * (min(1.0, self._trusted_s / fade) if fade > 0 else 1.0)
+                wx, wy, wz = wx + k * (my * pz - mz * py), wy + k * (mz * px - mx * pz), wz + k * (mx * py - my * px)
+        else:
+            self._trusted_s = 0.0
+        q = self.q = q_integrate(self.q, (wx, wy, wz), dt_s)
+        # Vertical channel, NED: the z row of R(q) a (q_rotate's arithmetic, z only) plus gravity.
+        w, x, y, z = q
+        az_ned = (az + w * (2.0 * (x * ay - y * ax))
+                  + (x * (2.0 * (z * ax - x * az)) - y * (2.0 * (y * az - z * ay)))) + g.gravity_m_s2
+        baro_ok = baro_alt_m is not None and math.isfinite(baro_alt_m)
+        if baro_ok:
             self._last_baro_m = baro_alt_m
             if not self._z_initialised:
                 self.reset_vertical(-baro_alt_m)
-        az_ned = q_rotate(self.q, accel_m_s2)[2] + g.gravity_m_s2
         self.z_m += self.vz_m_s * dt_s + 0.5 * az_ned * dt_s * dt_s
         self.vz_m_s += az_ned * dt_s
-        if baro_alt_m is not None and math.isfinite(baro_alt_m):
+        if baro_ok:
             err = -baro_alt_m - self.z_m
             self.z_m += g.baro_pos_gain_1_s * err * dt_s
             self.vz_m_s += g.baro_vel_gain_1_s2 * err * dt_s
-
+        return Estimate(q, gyro_rad_s, self.z_m, self.vz_m_s, trusted)

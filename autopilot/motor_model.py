@@ -38,7 +38,8 @@ class MotorModelConfig:
 
 
 class MotorModel:
-    __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n", "_yaw_signs")
+    __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n", "_yaw_signs",
+                 "_static_bounds", "_deadbeat", "led_lag_alpha")
 
     def __init__(self, cfg: MotorModelConfig, thrust_max_n: float, yaw_signs: Quad = (1.0, 1.0, -1.0, -1.0)) -> None:
         self.cfg = cfg
@@ -49,6 +50,11 @@ class MotorModel:
         self._dt_s = -1.0
         self._alpha = 1.0
         self._lead_gain = 1.0
+        t = thrust_max_n
+        self._static_bounds = ((0.0, 0.0, 0.0, 0.0), (t, t, t, t))
+        self._deadbeat = False
+        # Per-step factor of the modelled lag when a lead is active, 1 otherwise (set with dt).
+        self.led_lag_alpha = 1.0
         self.reset((0.0, 0.0, 0.0, 0.0))
 
     def set_config(self, cfg: MotorModelConfig) -> None:
@@ -73,6 +79,9 @@ class MotorModel:
         else:
             alpha_e = 1.0 if lead <= 0.0 else 1.0 - math.exp(-dt_s / lead)
             self._lead_gain = alpha_e / self._alpha
+        # Only a one-step (deadbeat) lead lands exactly where the allocator plans.
+        self._deadbeat = self._lead_gain != 1.0 and lead == 0.0
+        self.led_lag_alpha = self._alpha if self._lead_gain != 1.0 else 1.0
         self._dt_s = dt_s
 
     def _thrusts(self, start: Quad, end: Quad) -> Quad:
@@ -80,31 +89,26 @@ class MotorModel:
         t = self._thrust_max_n
         return tuple(t * (a * a + a * b + b * b) / 3.0 for a, b in zip(start, end))  # type: ignore[return-value]
 
-    def lag_alpha(self, dt_s: float) -> float:
-        """Per-step factor of the modelled lag when a lead is active (1 otherwise)."""
-        if abs(dt_s - self._dt_s) > 1e-12:
-            self._retune(dt_s)
-        return self._alpha if self._lead_gain != 1.0 else 1.0
-
     def reachable_thrust_n(self, dt_s: float, lead: bool = True) -> tuple[Quad, Quad]:
         """Per-rotor thrust range the rotors can reach by the end of the next interval.
 
         With lead compensation the allocator plans within it, so torque is
         prioritised over collective against the lag too, not only the limits.
+        Retunes for a new dt, so ``led_lag_alpha`` is current after this call.
         """
         if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
+        # A partial lead or none gets the static limits.
+        if not (self._deadbeat and lead):
+            return self._static_bounds
         t = self._thrust_max_n
-        # Only a one-step (deadbeat) lead lands exactly where the allocator plans;
-        # a partial lead or none gets the static limits.
-        if self._lead_gain == 1.0 or self.cfg.lead_tau_s != 0.0 or not lead:
-            return (0.0, 0.0, 0.0, 0.0), (t, t, t, t)
         a = self._alpha
         b = 1.0 - a
         m1, m2, m3, m4 = self._speed
-        lo = (t * (m1 * b) ** 2, t * (m2 * b) ** 2, t * (m3 * b) ** 2, t * (m4 * b) ** 2)
-        hi = (t * (m1 * b + a) ** 2, t * (m2 * b + a) ** 2, t * (m3 * b + a) ** 2, t * (m4 * b + a) ** 2)
-        return lo, hi
+        m1, m2, m3, m4 = m1 * b, m2 * b, m3 * b, m4 * b
+        lo = (t * m1 ** 2, t * m2 ** 2, t * m3 ** 2, t * m4 ** 2)
+        m1, m2, m3, m4 = m1 + a, m2 + a, m3 + a, m4 + a
+        return lo, (t * m1 ** 2, t * m2 ** 2, t * m3 ** 2, t * m4 ** 2)
 
     def command(self, target_frac: Quad, dt_s: float, lead: bool = True) -> tuple[Quad, Quad, float]:
         """Motor command to send, and over the interval the rotors act next: their mean
@@ -115,10 +119,11 @@ class MotorModel:
         u1, u2, u3, u4 = target_frac
         g = self._lead_gain if lead else 1.0
         if g != 1.0:
-            u1 = min(1.0, max(0.0, m1 + g * (u1 - m1)))
-            u2 = min(1.0, max(0.0, m2 + g * (u2 - m2)))
-            u3 = min(1.0, max(0.0, m3 + g * (u3 - m3)))
-            u4 = min(1.0, max(0.0, m4 + g * (u4 - m4)))
+            u1, u2, u3, u4 = m1 + g * (u1 - m1), m2 + g * (u2 - m2), m3 + g * (u3 - m3), m4 + g * (u4 - m4)
+            u1 = 0.0 if u1 < 0.0 else (1.0 if u1 > 1.0 else u1)
+            u2 = 0.0 if u2 < 0.0 else (1.0 if u2 > 1.0 else u2)
+            u3 = 0.0 if u3 < 0.0 else (1.0 if u3 > 1.0 else u3)
+            u4 = 0.0 if u4 < 0.0 else (1.0 if u4 > 1.0 else u4)
         a = self._alpha
         n1, n2, n3, n4 = m1 + a * (u1 - m1), m2 + a * (u2 - m2), m3 + a * (u3 - m3), m4 + a * (u4 - m4)
         self._speed = (n1, n2, n3, n4)

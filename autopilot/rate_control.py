@@ -61,8 +61,7 @@ class AdrcRateController:
         return self.eso.zeta_hat_nm
 
     def update(self, inp: RateInput, dt_s: float) -> Vec3:
-        self.eso.update(inp.rate_rad_s, dt_s)
-        zeta = self.eso.zeta_for_control_nm()
+        zeta = self.eso.update(inp.rate_rad_s, dt_s)
         return adrc_torque(inp.q, inp.rate_rad_s, inp.q_d, inp.rate_d_rad_s, inp.rate_d_dot_rad_s2,
                            zeta, self.inertia_kg_m2, self.torque_max_nm, self.gains)
 

@@ -17,16 +17,19 @@ from __future__ import annotations
 
 import math
 
-from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, ZERO3, is_finite3, q_conj, q_integrate, q_mul, q_normalize
+from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, ZERO3, is_finite3, q_integrate, q_normalize
 
 
 class ReferenceGenerator:
-    __slots__ = ("q_d", "rate_d_rad_s", "rate_d_dot_rad_s2")
+    __slots__ = ("q_d", "rate_d_rad_s", "rate_d_dot_rad_s2", "_target", "_target_unit")
 
     def __init__(self) -> None:
         self.q_d: Quat = QUAT_IDENTITY
         self.rate_d_rad_s: Vec3 = ZERO3
         self.rate_d_dot_rad_s2: Vec3 = ZERO3
+        # The last target and its normalised form: a mode holds one target for many steps.
+        self._target: Quat | None = None
+        self._target_unit: Quat = QUAT_IDENTITY
 
     def anchor(self, q: Quat) -> None:
         self.q_d = q_normalize(q)
@@ -44,29 +47,34 @@ class ReferenceGenerator:
         over a flip's 0.2 s ramp at 500 Hz), which the attitude term then
         fights. w_d_dot is given, or differenced from w_d when None.
         """
-        if not is_finite3(rate_d_rad_s):
+        rx, ry, rz = rate_d_rad_s
+        if not math.isfinite(rx + ry + rz):
             rate_d_rad_s = ZERO3
+            rx = ry = rz = 0.0
+        px, py, pz = self.rate_d_rad_s
         if rate_d_dot_rad_s2 is None or not is_finite3(rate_d_dot_rad_s2):
-            prev = self.rate_d_rad_s
             inv = 1.0 / dt_s
-            rate_d_dot_rad_s2 = ((rate_d_rad_s[0] - prev[0]) * inv,
-                                 (rate_d_rad_s[1] - prev[1]) * inv,
-                                 (rate_d_rad_s[2] - prev[2]) * inv)
-        prev = self.rate_d_rad_s
-        mean = (0.5 * (prev[0] + rate_d_rad_s[0]), 0.5 * (prev[1] + rate_d_rad_s[1]),
-                0.5 * (prev[2] + rate_d_rad_s[2]))
-        self.q_d = q_integrate(self.q_d, mean, dt_s)
+            rate_d_dot_rad_s2 = ((rx - px) * inv, (ry - py) * inv, (rz - pz) * inv)
+        self.q_d = q_integrate(self.q_d, (0.5 * (px + rx), 0.5 * (py + ry), 0.5 * (pz + rz)), dt_s)
         self.rate_d_rad_s = rate_d_rad_s
         self.rate_d_dot_rad_s2 = rate_d_dot_rad_s2
 
     def attitude_step(self, q_target: Quat, gain_1_s: Vec3, rate_max_rad_s: Vec3, dt_s: float) -> None:
         """Steer q_d towards q_target with a bounded rate, then integrate as in rate_step."""
-        e = q_mul(q_conj(self.q_d), q_normalize(q_target))
-        k = 2.0 if e[0] >= 0.0 else -2.0
+        if q_target is not self._target:
+            self._target, self._target_unit = q_target, q_normalize(q_target)
+        # e = q_d^-1 (x) target, written out (q_mul(q_conj(q_d), target) gives the same numbers).
+        aw, ax, ay, az = self.q_d
+        ax, ay, az = -ax, -ay, -az
+        bw, bx, by, bz = self._target_unit
+        ew = aw * bw - ax * bx - ay * by - az * bz
+        k = 2.0 if ew >= 0.0 else -2.0
         # 2 sign(e0) e_v ~ rotation vector of the error for small angles, bounded for large.
         gx, gy, gz = gain_1_s
         mx, my, mz = rate_max_rad_s
-        wx, wy, wz = k * e[1] * gx, k * e[2] * gy, k * e[3] * gz
+        wx = k * (aw * bx + ax * bw + ay * bz - az * by) * gx
+        wy = k * (aw * by - ax * bz + ay * bw + az * bx) * gy
+        wz = k * (aw * bz + ax * by - ay * bx + az * bw) * gz
         wx = mx if wx > mx else (-mx if wx < -mx else wx)
         wy = my if wy > my else (-my if wy < -my else wy)
         wz = mz if wz > mz else (-mz if wz < -mz else wz)
