@@ -31,25 +31,15 @@ class Allocation:
     saturated: bool  # something was cut to fit
 
 
-def _yaw_fit(base: float, y: float, lo: float, hi: float) -> float:
-    """Largest fraction (<= 1) of the yaw share y that keeps base + y within [lo, hi]."""
-    if y > 0.0 and base + y > hi:
-        return (hi - base) / y
-    if y < 0.0 and base + y < lo:
-        return (lo - base) / y
-    return 1.0
-
-
-def _pair_k(k: float, ra: float, rb: float, lo_a: float, hi_a: float, lo_b: float, hi_b: float) -> float:
-    """min(k, largest scale s with lo_a - s ra <= hi_b - s rb and lo_b - s rb <= hi_a - s ra)."""
-    d = rb - ra
-    if d > 1e-12:
-        kk = (hi_b - lo_a) / d
-        return kk if kk < k else k
-    if d < -1e-12:
-        kk = (hi_a - lo_b) / (ra - rb)
-        return kk if kk < k else k
-    return k
+def _span(a1: float, a2: float, a3: float, a4: float, b1: float, b2: float, b3: float, b4: float
+          ) -> tuple[float, float]:
+    """(max of the a, min of the b) with plain comparisons: the builtins cost more than the work.
+    Ties go to the first, as with max() and min()."""
+    lo = a2 if a2 > a1 else a1
+    lo2 = a4 if a4 > a3 else a3
+    hi = b2 if b2 < b1 else b1
+    hi2 = b4 if b4 < b3 else b3
+    return (lo2 if lo2 > lo else lo), (hi2 if hi2 < hi else hi)
 
 
 class Allocator:
@@ -104,21 +94,26 @@ class Allocator:
         r3 = (sx3 * ty - sy3 * tx) * k4a
         r4 = (sx4 * ty - sy4 * tx) * k4a
         saturated = False
-        c_lo = max(l1 - r1, l2 - r2, l3 - r3, l4 - r4)
-        c_hi = min(h1 - r1, h2 - r2, h3 - r3, h4 - r4)
+        c_lo, c_hi = _span(l1 - r1, l2 - r2, l3 - r3, l4 - r4, h1 - r1, h2 - r2, h3 - r3, h4 - r4)
         if c_lo > c_hi:
             # No collective fits: the largest k < 1 with lo_i - k r_i <= hi_j - k r_j for all pairs.
-            k = _pair_k(1.0, r1, r2, l1, h1, l2, h2)
-            k = _pair_k(k, r1, r3, l1, h1, l3, h3)
-            k = _pair_k(k, r1, r4, l1, h1, l4, h4)
-            k = _pair_k(k, r2, r3, l2, h2, l3, h3)
-            k = _pair_k(k, r2, r4, l2, h2, l4, h4)
-            k = _pair_k(k, r3, r4, l3, h3, l4, h4)
+            k = 1.0
+            for ra, rb, la, ha, lb, hb in ((r1, r2, l1, h1, l2, h2), (r1, r3, l1, h1, l3, h3),
+                                           (r1, r4, l1, h1, l4, h4), (r2, r3, l2, h2, l3, h3),
+                                           (r2, r4, l2, h2, l4, h4), (r3, r4, l3, h3, l4, h4)):
+                d = rb - ra
+                if d > 1e-12:
+                    kk = (hb - la) / d  # b's top meets a's bottom as the torque grows
+                elif d < -1e-12:
+                    kk = (ha - lb) / (ra - rb)
+                else:
+                    continue
+                if kk < k:
+                    k = kk
             k = k if k > 0.0 else 0.0
             r1, r2, r3, r4 = r1 * k, r2 * k, r3 * k, r4 * k
             saturated = True
-            c_lo = max(l1 - r1, l2 - r2, l3 - r3, l4 - r4)
-            c_hi = min(h1 - r1, h2 - r2, h3 - r3, h4 - r4)
+            c_lo, c_hi = _span(l1 - r1, l2 - r2, l3 - r3, l4 - r4, h1 - r1, h2 - r2, h3 - r3, h4 - r4)
         # Airmode: slide the collective so the roll/pitch demand fits.
         c = 0.25 * thrust_n if thrust_n > 0.0 else 0.0
         if c < c_lo and not airmode:
@@ -142,8 +137,30 @@ class Allocator:
         if l1 <= b1 + y1 <= h1 and l2 <= b2 + y2 <= h2 and l3 <= b3 + y3 <= h3 and l4 <= b4 + y4 <= h4:
             ky = ys
         else:
-            k = min(_yaw_fit(b1, y1, l1, h1), _yaw_fit(b2, y2, l2, h2), _yaw_fit(b3, y3, l3, h3),
-                    _yaw_fit(b4, y4, l4, h4))
+            # Per rotor: the fraction of its yaw share that keeps it in range (unrolled).
+            k = 1.0
+            if y1 > 0.0 and b1 + y1 > h1:
+                k = (h1 - b1) / y1
+            elif y1 < 0.0 and b1 + y1 < l1:
+                k = (l1 - b1) / y1
+            if y2 > 0.0 and b2 + y2 > h2:
+                kk = (h2 - b2) / y2
+                k = kk if kk < k else k
+            elif y2 < 0.0 and b2 + y2 < l2:
+                kk = (l2 - b2) / y2
+                k = kk if kk < k else k
+            if y3 > 0.0 and b3 + y3 > h3:
+                kk = (h3 - b3) / y3
+                k = kk if kk < k else k
+            elif y3 < 0.0 and b3 + y3 < l3:
+                kk = (l3 - b3) / y3
+                k = kk if kk < k else k
+            if y4 > 0.0 and b4 + y4 > h4:
+                kk = (h4 - b4) / y4
+                k = kk if kk < k else k
+            elif y4 < 0.0 and b4 + y4 < l4:
+                kk = (l4 - b4) / y4
+                k = kk if kk < k else k
             if k < 1.0:
                 saturated = True
                 k = k if k > 0.0 else 0.0

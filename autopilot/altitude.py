@@ -39,16 +39,25 @@ class AltitudeController:
     def thrust_for_velocity(self, vz_sp_m_s: float, vz_m_s: float, tilt_cos: float, dt_s: float) -> float:
         """Collective (N) that tracks a vertical speed setpoint (NED, + down)."""
         g = self.gains
-        vz_sp = max(-g.vel_max_up_m_s, min(g.vel_max_down_m_s, vz_sp_m_s))
+        # Clamps written as comparisons: min/max builtins cost more than the work, every step.
+        if not math.isfinite(vz_sp_m_s):
+            vz_sp_m_s = 0.0  # no usable setpoint: hold the height rather than drift
+        lo, hi = -g.vel_max_up_m_s, g.vel_max_down_m_s
+        vz_sp = lo if vz_sp_m_s < lo else (hi if vz_sp_m_s > hi else vz_sp_m_s)
         err = vz_sp - vz_m_s
-        self._integral = max(-g.accel_max_m_s2, min(g.accel_max_m_s2, self._integral + g.vel_i_1_s2 * err * dt_s))
-        az = max(-g.accel_max_m_s2, min(g.accel_max_m_s2, g.vel_p_1_s * err + self._integral))
+        a_max = g.accel_max_m_s2
+        integ = self._integral + g.vel_i_1_s2 * err * dt_s
+        integ = -a_max if integ < -a_max else (a_max if integ > a_max else integ)
+        self._integral = integ
+        az = g.vel_p_1_s * err + integ
+        az = -a_max if az < -a_max else (a_max if az > a_max else az)
         # Body -z thrust: m (g - az) / cos(tilt); near or past 90 deg tilt, fall back to the minimum.
         weight = self.mass_kg * self.gravity_m_s2
         if tilt_cos < 0.3:
             return g.thrust_min_mg * weight
         thrust = self.mass_kg * (self.gravity_m_s2 - az) / tilt_cos
-        return max(g.thrust_min_mg * weight, min(g.thrust_max_mg * weight, thrust))
+        t_min, t_max = g.thrust_min_mg * weight, g.thrust_max_mg * weight
+        return t_min if thrust < t_min else (t_max if thrust > t_max else thrust)
 
     def thrust_for_altitude(self, z_sp_m: float, z_m: float, vz_m_s: float, tilt_cos: float, dt_s: float) -> float:
         if not math.isfinite(z_sp_m):

@@ -17,7 +17,7 @@ from autopilot.allocator import Allocation, Allocator
 from autopilot.altitude import AltitudeController
 from autopilot.estimator import Estimate, Estimator
 from autopilot.motor_model import MotorModel, MotorModelConfig
-from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, ZERO3, is_finite3
+from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, ZERO3
 from autopilot.rate_control import RateController, RateInput
 from autopilot.reference import ReferenceGenerator
 from autopilot.vehicle import Vehicle
@@ -115,12 +115,14 @@ class FlightCore:
             self.altitude.reset()
 
     def step(self, imu: ImuInput, sp: Setpoint, dt_s: float) -> CoreOutput:
-        if not (DT_MIN_S <= dt_s <= DT_MAX_S) or not (is_finite3(imu.gyro_rad_s) and is_finite3(imu.accel_m_s2)):
+        g, a = imu.gyro_rad_s, imu.accel_m_s2
+        # A sum is finite only when every term is (see frames.is_finite3): one check for six values.
+        if not (DT_MIN_S <= dt_s <= DT_MAX_S) or not math.isfinite(g[0] + g[1] + g[2] + a[0] + a[1] + a[2]):
             # A bad sample never reaches the estimator or the motors.
             est = Estimate(self.estimator.q, ZERO3, self.estimator.z_m, self.estimator.vz_m_s, False)
             return CoreOutput(MOTORS_OFF, ZERO3, Allocation(MOTORS_OFF, 0.0, ZERO3, True), est,
                               self.reference.q_d, self.reference.rate_d_rad_s, self.controller.zeta_hat_nm, False)
-        est = self.estimator.update(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, dt_s)
+        est = self.estimator.update(g, a, imu.baro_alt_m, dt_s)
         ref = self.reference
         if sp.ref == _RATE:
             ref.rate_step(sp.rate_rad_s, sp.rate_dot_rad_s2, dt_s)

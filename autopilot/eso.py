@@ -76,7 +76,7 @@ class Eso:
     """Three decoupled observers (roll, pitch, yaw) in plain floats."""
 
     __slots__ = ("_inertia", "_inv_j", "_gains", "_l", "_dt_s", "rate_hat", "_zs", "_zds", "_tau_input",
-                 "_horizon_s")
+                 "_horizon_s", "zeta_hat_nm")
 
     def __init__(self, inertia_kg_m2: Vec3, gains: EsoGains) -> None:
         if gains.order not in (2, 3):
@@ -91,16 +91,12 @@ class Eso:
         self._zs = [0.0, 0.0, 0.0]  # zeta / J, rad/s^2
         self._zds = [0.0, 0.0, 0.0]  # d/dt (zeta / J), rad/s^3 (order 3)
         self._tau_input: Vec3 = ZERO3
+        # zeta^ (N m), kept as a value: read every step for telemetry and the flight log.
+        self.zeta_hat_nm: Vec3 = ZERO3
 
     @property
     def gains(self) -> EsoGains:
         return self._gains
-
-    @property
-    def zeta_hat_nm(self) -> Vec3:
-        j = self._inertia
-        z = self._zs
-        return (z[0] * j[0], z[1] * j[1], z[2] * j[2])
 
     @property
     def zeta_dot_hat_nm_s(self) -> Vec3:
@@ -127,6 +123,8 @@ class Eso:
     def reset(self, rate_rad_s: Vec3, zeta_nm: Vec3 = ZERO3) -> None:
         self.rate_hat = rate_rad_s
         self._zs = [zeta_nm[i] * self._inv_j[i] for i in range(3)]
+        j = self._inertia
+        self.zeta_hat_nm = (self._zs[0] * j[0], self._zs[1] * j[1], self._zs[2] * j[2])
         self._zds = [0.0, 0.0, 0.0]
         self._tau_input = ZERO3
 
@@ -185,9 +183,10 @@ class Eso:
         self.rate_hat = (nx, ny, nz)
         zs[0], zs[1], zs[2] = z0, z1, z2
         zds[0], zds[1], zds[2] = d0, d1, d2
-        j = self._inertia
+        jx, jy, jz = self._inertia
+        self.zeta_hat_nm = (z0 * jx, z1 * jy, z2 * jz)
         k = self._horizon_s
-        return ((z0 + k * d0) * j[0], (z1 + k * d1) * j[1], (z2 + k * d2) * j[2])
+        return ((z0 + k * d0) * jx, (z1 + k * d1) * jy, (z2 + k * d2) * jz)
 
     def push_delivered(self, torque_nm: Vec3) -> None:
         """Record the torque that will act over the coming interval (input to the next update)."""

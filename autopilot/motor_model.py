@@ -39,7 +39,7 @@ class MotorModelConfig:
 
 class MotorModel:
     __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n", "_yaw_signs",
-                 "_static_bounds", "_deadbeat", "led_lag_alpha")
+                 "_static_bounds", "_deadbeat", "led_lag_alpha", "_react_k")
 
     def __init__(self, cfg: MotorModelConfig, thrust_max_n: float, yaw_signs: Quad = (1.0, 1.0, -1.0, -1.0)) -> None:
         self.cfg = cfg
@@ -55,6 +55,7 @@ class MotorModel:
         self._deadbeat = False
         # Per-step factor of the modelled lag when a lead is active, 1 otherwise (set with dt).
         self.led_lag_alpha = 1.0
+        self._react_k = 0.0
         self.reset((0.0, 0.0, 0.0, 0.0))
 
     def set_config(self, cfg: MotorModelConfig) -> None:
@@ -82,6 +83,8 @@ class MotorModel:
         # Only a one-step (deadbeat) lead lands exactly where the allocator plans.
         self._deadbeat = self._lead_gain != 1.0 and lead == 0.0
         self.led_lag_alpha = self._alpha if self._lead_gain != 1.0 else 1.0
+        # Reaction torque per unit of speed-fraction change over one step (N m).
+        self._react_k = self.cfg.rotor_inertia_kg_m2 * self.cfg.rotor_speed_max_rad_s / dt_s
         self._dt_s = dt_s
 
     def _thrusts(self, start: Quad, end: Quad) -> Quad:
@@ -106,9 +109,9 @@ class MotorModel:
         b = 1.0 - a
         m1, m2, m3, m4 = self._speed
         m1, m2, m3, m4 = m1 * b, m2 * b, m3 * b, m4 * b
-        lo = (t * m1 ** 2, t * m2 ** 2, t * m3 ** 2, t * m4 ** 2)
+        lo = (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))
         m1, m2, m3, m4 = m1 + a, m2 + a, m3 + a, m4 + a
-        return lo, (t * m1 ** 2, t * m2 ** 2, t * m3 ** 2, t * m4 ** 2)
+        return lo, (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))
 
     def command(self, target_frac: Quad, dt_s: float, lead: bool = True) -> tuple[Quad, Quad, float]:
         """Motor command to send, and over the interval the rotors act next: their mean
@@ -141,8 +144,7 @@ class MotorModel:
             # The motor torque that spins a rotor up reacts on the body, along its drag
             # torque's sign: J_r dOmega/dt, the plant's largest yaw transient.
             s1, s2, s3, s4 = self._yaw_signs
-            k = self.cfg.rotor_inertia_kg_m2 * self.cfg.rotor_speed_max_rad_s / dt_s
-            react = k * (s1 * (n1 - m1) + s2 * (n2 - m2) + s3 * (n3 - m3) + s4 * (n4 - m4))
+            react = self._react_k * (s1 * (n1 - m1) + s2 * (n2 - m2) + s3 * (n3 - m3) + s4 * (n4 - m4))
         if self._queue:
             self._queue.append((thrusts, react))
             thrusts, react = self._queue.popleft()
