@@ -22,6 +22,11 @@ METRIC_ROWS = (
     ("attitude_error_deg_end", "attitude error vs q_d at T4", "deg"),
     ("attitude_error_deg_settled", "attitude error vs q_d, settled", "deg"),
     ("altitude_lost_m", "altitude lost", "m"),
+    ("commands_late_fraction", "commands acting a step late or more", ""),
+    ("samples_lost", "samples lost on the link", ""),
+    ("answers_lost", "answers lost on the link", ""),
+    ("tilt_after_settle_deg", "max tilt after settling", "deg"),
+    ("rate_after_settle_rad_s", "max |w| after settling", "rad/s"),
     ("max_torque_nm", "max torque commanded", "N m"),
     ("torque_bound_nm", "torque bound", "N m"),
     ("saturation_time_s", "time at torque bound", "s"),
@@ -55,6 +60,11 @@ def cmd_offline(args: argparse.Namespace) -> int:
         scn = dataclasses.replace(scn, controller=load_controller_config(args.controller_config))
     result = run_offline(scn, args.controller, args.rate, args.seed)
     metrics = result.metrics.as_dict()
+    if result.link is not None:
+        lk = result.link
+        metrics.update(samples_lost=lk.samples_lost, answers_lost=lk.answers_lost,
+                       commands_late_fraction=round(lk.late_fraction(), 4),
+                       command_age_steps={str(a): n for a, n in sorted(lk.ages.items())})
     if args.record:
         write_record(args.record, result.record)
     if args.json:

@@ -2,7 +2,8 @@
 
 Windows: rate errors over the maneuver (T1..T4 of the flip; the whole run
 for hover scenarios); attitude error vs q_d at the end of the rotation (T4)
-and ``settle_s`` later. ISE follows eq 13 on one axis; its disturbance term
+and ``settle_s`` later, and the largest tilt and body rate from then to the
+end of the run (a vehicle still wobbling after the maneuver). ISE follows eq 13 on one axis; its disturbance term
 is in the scenario's units reading: rad/s^2 (zeta / J) or N m.
 
 ``compute_metrics`` reads a full record (sitl.record.COLUMNS) or, given
@@ -41,6 +42,9 @@ class Metrics:
     ise: float
     ise_units: str
     zeta_rms_error_ratio: float  # RMS(zeta - zeta^) / RMS(zeta) on the ISE axis
+    # From settle_s after T4 to the end of the run (the last row if that is empty): is it still moving?
+    tilt_after_settle_deg: float  # largest tilt from level (body z vs down)
+    rate_after_settle_rad_s: float  # largest |w| on any axis
 
     def as_dict(self) -> dict[str, float | str]:
         return asdict(self)
@@ -93,6 +97,9 @@ def compute_metrics(rec: np.ndarray, *, window_s: tuple[float, float], t_end_s: 
     rms_zeta = float(np.sqrt(np.mean(zeta ** 2)))
     rms_zerr = float(np.sqrt(np.mean((zeta - zhat) ** 2)))
     ise_units = "rad^2/s + (rad/s^2)^2 s" if units == "rad_s2" else "rad^2/s + (N m)^2 s"
+    after = slice(min(i_set, len(t) - 1), None)
+    qx, qy = rec[after, col["qx"]], rec[after, col["qy"]]
+    tilt_after = np.degrees(np.arccos(np.clip(1.0 - 2.0 * (qx ** 2 + qy ** 2), -1.0, 1.0)))
     return Metrics(
         peak_rate_error_rad_s=float(np.max(err)),
         rms_rate_error_rad_s=float(np.sqrt(np.mean(err ** 2))),
@@ -106,4 +113,6 @@ def compute_metrics(rec: np.ndarray, *, window_s: tuple[float, float], t_end_s: 
         ise=ise,
         ise_units=ise_units,
         zeta_rms_error_ratio=rms_zerr / rms_zeta if rms_zeta > 1e-6 else 0.0,  # no disturbance: not judged
+        tilt_after_settle_deg=float(np.max(tilt_after)),
+        rate_after_settle_rad_s=float(np.max(np.abs(w[after]))),
     )

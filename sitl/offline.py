@@ -12,6 +12,14 @@ tuples instead of the full 48-column array, so the metrics are bit-identical
 and ``OfflineResult.record`` comes back empty. ``disturbance_phase_s``
 shifts the disturbance's time axis (xi(t + phase)), which is how a campaign
 randomises its phase; 0 leaves it as the scenario says.
+
+A scenario's ``link:`` (loss, delay, jitter, seeded) puts the sim link of
+the daemon between plant and core, in simulated time
+(sitl/lossy_link.py SimTimeLink, the lockstep SITL's model too): a lost
+sample skips the core's step (the next one gets dt = the gap, as the daemon
+computes it from the sample times), a lost answer leaves the plant holding
+the previous command, a late one acts a step late. The link acts before the
+scenario's ``delay_steps``, which are the plant's own.
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ from autopilot.frames import q_from_euler, q_to_euler
 from autopilot.maneuver import FlipRunner
 from sitl import plant
 from sitl.disturbance import torque_nm as disturbance_torque_nm
+from sitl.lossy_link import SimLinkCounts, SimTimeLink
 from sitl.metrics import METRIC_COLUMNS, Metrics, compute_metrics
 from sitl.record import COLUMNS
 from sitl.scenario import AXES, Scenario
@@ -43,6 +52,7 @@ class OfflineResult:
     rate_hz: float
     metrics: Metrics
     record: np.ndarray  # rows of sitl.record.COLUMNS; no rows when run with record=False
+    link: SimLinkCounts | None = None  # what the scenario's impaired link did, if it has one
 
 
 def make_core(scn: Scenario, controller: str) -> FlightCore:
@@ -88,24 +98,40 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
     inertia = vehicle.inertia_kg_m2
     first = True
     eso = getattr(core.controller, "eso", None)
+    link = SimTimeLink(sf.link.impairment(), dt) if sf.link.active else None
+    held = applied
+    k_last = -1  # the last step whose sample reached the core
+    out = None
+    phase = -1
     for k in range(n_steps):
         t = k * dt
         imu = sensors.sample(vehicle, state, dt)
-        if first:
-            core.estimator.update(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, dt)
-            core.reanchor(reset_controller=True)
-            first = False
-        if flip_spec is not None and runner is None and t >= man.start_s - 1e-9:
-            runner = FlipRunner(flip_spec, core.estimator.z_m, core.estimator.q, weight)
-        phase = runner.setpoint(sp) if runner is not None else -1
-        out = core.step(ImuInput(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m), sp, dt)
-        if runner is not None:
-            runner.advance(dt)
+        reached = link is None or link.sample_reaches_controller(k)
+        if reached or out is None:  # (a lost first sample is still read, so there is a state to record: unanswered)
+            if first:
+                core.estimator.update(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, dt)
+                core.reanchor(reset_controller=True)
+                first = False
+            dt_core = dt if k_last < 0 else (k - k_last) * dt
+            k_last = k
+            if flip_spec is not None and runner is None and t >= man.start_s - 1e-9:
+                runner = FlipRunner(flip_spec, core.estimator.z_m, core.estimator.q, weight)
+            phase = runner.setpoint(sp) if runner is not None else -1
+            out = core.step(ImuInput(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m), sp, dt_core)
+            if runner is not None:
+                runner.advance(dt_core)
+            if link is not None:
+                if reached:
+                    link.answer(out.motor_cmd)
+            else:
+                held = out.motor_cmd
+        if link is not None:
+            held = link.acting(k, held)  # type: ignore[assignment]
         if sf.delay_steps:
-            pending.append(out.motor_cmd)
+            pending.append(held)
             applied = pending.popleft()
         else:
-            applied = out.motor_cmd
+            applied = held
         ext = disturbance_torque_nm(dist, inertia, t + disturbance_phase_s)
         zeta = plant.total_disturbance_nm(vehicle, state, ext)
         est = out.estimate
@@ -138,7 +164,7 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
     metrics = compute_metrics(table, window_s=window, t_end_s=t_end, settle_s=man.settle_s, t_start_s=t_start,
                               axis=axis, inertia_axis_kg_m2=inertia[axis], units=dist.units,
                               torque_bound_nm=scn.model.torque_bounds_nm(), dt_s=dt, columns=columns)
-    return OfflineResult(sf.name, controller, rate, metrics, rows)
+    return OfflineResult(sf.name, controller, rate, metrics, rows, link.counts if link is not None else None)
 
 
 def phase_name(value: float) -> str:

@@ -19,6 +19,7 @@ from autopilot.flip import FlipSpec
 from autopilot.frames import Quat, q_from_euler
 from autopilot.vehicle import Vehicle, load_vehicle
 from sitl.disturbance import DisturbanceSpec
+from sitl.lossy_link import Impairment
 
 AXES = {"roll": 0, "pitch": 1, "yaw": 2}
 
@@ -64,6 +65,23 @@ class ManeuverSpec:
 
 
 @dataclass(frozen=True)
+class LinkSpec:
+    """The sim link between plant and controller, impaired in simulated time (sitl/lossy_link.py SimTimeLink)."""
+
+    loss: float = spec(0.0, lo=0.0, hi=1.0, doc="probability a sample, or an answer, is lost (each direction)")
+    delay_ms: float = spec(0.0, lo=0.0, hi=1000.0, unit="ms", doc="fixed one-way delay (stands in for compute time)")
+    jitter_ms: float = spec(0.0, lo=0.0, hi=1000.0, unit="ms", doc="extra one-way delay U(0, J), order kept")
+    seed: int = spec(0, lo=0, hi=2**31 - 1, doc="seed of the link's RNG")
+
+    @property
+    def active(self) -> bool:
+        return bool(self.loss or self.delay_ms or self.jitter_ms)
+
+    def impairment(self) -> Impairment:
+        return Impairment(loss=self.loss, delay_ms=self.delay_ms, jitter_ms=self.jitter_ms, seed=self.seed)
+
+
+@dataclass(frozen=True)
 class Criteria:
     """Pass/fail limits for campaigns and tests; null = not judged."""
 
@@ -89,6 +107,7 @@ class ScenarioFile:
     motor_lag: bool = spec(True, doc="false: plant motors respond instantly (tau_m = 0)")
     eso_motor_model: bool = spec(True, doc="feed the ESO a first-order model of the plant's motor lag")
     delay_steps: int = spec(0, lo=0, hi=10, unit="samples", doc="command reaches the plant this many steps late")
+    link: LinkSpec = spec(LinkSpec(), doc="loss, delay, jitter of samples and commands in simulated time")
     start: StartSpec = spec(StartSpec())
     disturbance: DisturbanceSpec = spec(DisturbanceSpec())
     maneuver: ManeuverSpec = spec(ManeuverSpec())

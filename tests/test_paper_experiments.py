@@ -200,6 +200,9 @@ BAD_SCENARIOS = {  # case: (file text, what the message must say after the file 
     "missing_name": ("duration_s: 1.0\n", "name: missing required field"),
     "invalid_yaml": ("name: bad\nduration_s: [1.0\n", "invalid YAML"),
     "missing_vehicle_file": ("name: bad\nvehicle: nowhere.yaml\n", "vehicle: file not found"),
+    "link_loss_out_of_range": ("name: bad\nlink: {loss: 1.5}\n", "link.loss: 1.5 is above the maximum 1.0"),
+    "link_negative_jitter": ("name: bad\nlink: {jitter_ms: -2}\n", "link.jitter_ms: -2 ms is below the minimum 0.0 ms"),
+    "link_unknown_key": ("name: bad\nlink: {jiter_ms: 2}\n", "link.jiter_ms: unknown key"),
     "flip_shorter_than_its_ramps": (
         "name: bad\n" + FILES + "maneuver: {kind: flip, turns: 0.1, ramp_up_s: 0.5, ramp_down_s: 0.5}\n",
         "maneuver: "),
