@@ -17,7 +17,8 @@ for) are counted as ``held_commands``; ``max_command_age_us`` is the oldest
 sample a command acting over a step answered (after the first command): a
 controller starved of the CPU shows here, not as lost datagrams, and the
 simulated times at which a command had become 20 ms old are in
-``command_gaps`` (at most 1000).
+``command_gaps`` (at most 1000). ``command_ages`` counts the steps by the age
+of the command acting over them, in steps (0: it answered this step's sample).
 """
 
 from __future__ import annotations
@@ -120,6 +121,9 @@ def free_running(server: "PlantServer", truth: TruthLog) -> None:
         server._heartbeat_if_due(now)
         if now - deadline > _MAX_LAG_S:
             deadline = now
+        if cmds.time_usec >= 0:
+            key = str(round((sim.time_usec - cmds.time_usec) / sim.us_per_step))
+            stats.command_ages[key] = stats.command_ages.get(key, 0) + 1
         if cmds.time_usec != sim.time_usec:
             stats.held_commands += 1  # no answer to this step's sample in time: the previous command acts
             age = sim.time_usec - cmds.time_usec

@@ -21,8 +21,18 @@ ahead of F x wall time (a stall > 0.1 s re-anchors instead of racing).
 
 ``--no-lockstep``: a wall-clock loop at the step rate / speed that steps
 regardless, holding the last command (motors off until the first one), in
-sitl/free_run.py; only there can the link be impaired (--loss, --delay-ms,
---jitter-ms, --dup, --reorder, --stall-at: sitl/lossy_link.py).
+sitl/free_run.py; there the link can be impaired on the wall clock (--loss,
+--delay-ms, --jitter-ms, --dup, --reorder, --stall-at: sitl/lossy_link.py).
+
+Lockstep with --loss, --delay-ms, --jitter-ms or --stall-at impairs the link
+in simulated time instead (sitl/lossy_link.py SimTimeLink), whatever the
+machine's load: a lost sample is not sent and the plant steps on with the
+command it holds, a lost answer is not applied, an answer that would have
+arrived after its step's end acts from the next step on (or never, if a
+newer one arrives by then). The fates start at the first armed answer, so a
+flight is the same from arming on whenever the ground station arms; a stall
+holds samples back at its simulated time. --dup and --reorder are wall-clock
+only.
 
 ``--stats-json`` writes the counters below and, in lockstep, the round trip
 from each HIL_SENSOR sent to the HIL_ACTUATOR_CONTROLS that answers it
@@ -48,8 +58,8 @@ from typing import Any
 from autopilot.config_schema import ConfigError
 from sitl import plant
 from sitl.free_run import free_running
-from sitl.hil_messages import HilCodec, motors_from
-from sitl.lossy_link import LossyLink
+from sitl.hil_messages import MOTORS_OFF, HilCodec, Motors, motors_from
+from sitl.lossy_link import LossyLink, SimTimeLink
 from sitl.sensors import ImuSample
 from sitl.served_plant import SimPlant
 from sitl.serve_config import HEARTBEAT_PERIOD_S, RESEND_AFTER_S, ServeConfig, check
@@ -73,6 +83,7 @@ class Stats:
     held_commands: int = 0
     max_command_age_us: int = 0
     command_gaps: list[float] = field(default_factory=list)
+    command_ages: dict[str, int] = field(default_factory=dict)  # steps since the acting command's sample -> steps
 
 
 class PlantServer:
@@ -89,8 +100,10 @@ class PlantServer:
         self.rtt_ns: list[int] = []
         imp = self.cfg.impairment
         hold_s = 1.5 / rate
-        self.tx: LossyLink[bytes] | None = LossyLink(imp, 0, hold_s) if imp.active else None
-        self.rx: LossyLink[Any] | None = LossyLink(imp, 1, hold_s) if imp.active else None
+        wall = imp.active and not self.cfg.lockstep
+        self.tx: LossyLink[bytes] | None = LossyLink(imp, 0, hold_s) if wall else None
+        self.rx: LossyLink[Any] | None = LossyLink(imp, 1, hold_s) if wall else None
+        self.sim_link: SimTimeLink | None = None  # lockstep impairments, from the first armed answer on
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self.sock.bind((cfg.host, cfg.port))
@@ -137,12 +150,15 @@ class PlantServer:
         for name, link in (("tx", self.tx), ("rx", self.rx)):
             if link is not None:
                 out[name] = asdict(link.counts)
+        if self.sim_link is not None:
+            out["sim_link"] = asdict(self.sim_link.counts)
+            out["sim_link"]["late_fraction"] = self.sim_link.counts.late_fraction()
         log.info("stopped at t=%.3f s after %d steps (%s); resends %d, garbage %d, duplicates %d, "
                  "non-finite commands %d, send errors %d%s%s", self.sim.t_s, st.steps,
                  "signal" if self.stop_requested else "done", st.resends, st.garbage,
                  st.duplicates_dropped, st.non_finite_commands, st.send_errors,
                  f"; round trip median {out['rtt_median_us']:.0f} us p99 {out['rtt_p99_us']:.0f} us" if lat else "",
-                 "".join(f"; {n} {out[n]}" for n in ("tx", "rx") if n in out))
+                 "".join(f"; {n} {out[n]}" for n in ("tx", "rx", "sim_link") if n in out))
         if self.cfg.stats_json is not None:
             try:
                 self.cfg.stats_json.write_text(json.dumps(out))
@@ -206,6 +222,41 @@ class PlantServer:
         return False
 
     # -- loops -----------------------------------------------------------------------------------------------
+    def _step(self, truth: TruthLog, motors: Motors, armed: bool) -> None:
+        sim = self.sim
+        t, state = sim.t_s, sim.state
+        truth.row(t, state, sim.advance(motors), armed, sim.last_zeta_nm)
+        self.stats.steps += 1
+
+    def _answered(self, motors: Motors, armed: bool) -> tuple[Motors, bool]:
+        """Lockstep: the command acting over this step, given the answer to its sample."""
+        link = self.sim_link
+        if link is None:
+            if armed and self.cfg.impairment.active:
+                self.sim_link = SimTimeLink(self.cfg.impairment, self.sim.dt_s)
+            self._held = (motors, armed)
+            return self._held
+        link.answer((motors, armed))
+        self._held = link.acting(self.sim.k, self._held)  # type: ignore[assignment]
+        return self._held
+
+    def _next_sample(self, truth: TruthLog) -> ImuSample | None:
+        """Lockstep: the next sample to send, stepping on over those the simulated-time link loses or the
+        stall holds back (the plant holds its command); None when the run ends first."""
+        sim, imp = self.sim, self.cfg.impairment
+        while True:
+            imu = sim.sample()
+            link = self.sim_link
+            if imp.stalled(sim.t_s):
+                self.stats.stalled_samples += 1
+            elif link is None or link.sample_reaches_controller(sim.k):
+                return imu
+            if link is not None:
+                self._held = link.acting(sim.k, self._held)  # type: ignore[assignment]
+            self._step(truth, *self._held)
+            if sim.k >= sim.n_steps:
+                return None
+
     def _lockstep(self, truth: TruthLog) -> None:
         sim, codec, stats, sock = self.sim, self.codec, self.stats, self.sock
         recv, classify, clock = sock.recvfrom, codec.classify, time.monotonic
@@ -214,7 +265,12 @@ class PlantServer:
         speed = self.cfg.speed
         wall_per_step = sim.dt_s / speed if speed > 0.0 else 0.0
         n = sim.n_steps
-        imu = sim.sample()
+        self._held: tuple[Motors, bool] = (MOTORS_OFF, False)
+        impaired = self.cfg.impairment.active
+        next_imu = self._next_sample(truth)
+        if next_imu is None:
+            return
+        imu = next_imu
         self._send_sample(imu)
         last_tx = t0_wall = clock()
         resends = dup_budget = 0
@@ -248,13 +304,16 @@ class PlantServer:
                         motors, armed, bad = motors_from(act)
                         if bad:
                             stats.non_finite_commands += 1
-                        t, state = sim.t_s, sim.state
-                        truth.row(t, state, sim.advance(motors), armed, sim.last_zeta_nm)
-                        stats.steps += 1
+                        if impaired:
+                            motors, armed = self._answered(motors, armed)
+                        self._step(truth, motors, armed)
                         if sim.k >= n:
                             return
                         dup_time, dup_budget, resends = round((sim.k - 1) * sim.us_per_step), resends, 0
-                        imu = sim.sample()
+                        next_imu = self._next_sample(truth) if impaired else sim.sample()
+                        if next_imu is None:
+                            return
+                        imu = next_imu
                         if wall_per_step:
                             ahead = t0_wall + sim.k * wall_per_step - clock()
                             if ahead > 0.0:

@@ -38,7 +38,7 @@ class ServeConfig:
     lockstep: bool = True
     truth_hz: float = 50.0  # HIL_STATE_QUATERNION rate; 0 = off
     host: str = HOST
-    impairment: Impairment = Impairment()  # --no-lockstep only: sitl/lossy_link.py
+    impairment: Impairment = Impairment()  # wall clock with --no-lockstep, else simulated time: sitl/lossy_link.py
     stats_json: Path | None = None  # counters and round-trip latency written here at exit
 
 
@@ -111,14 +111,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--truth-hz", type=non_negative_float, default=50.0,
                    help="HIL_STATE_QUATERNION rate, Hz (0 = off; >= rate = every step)")
     p.add_argument("--stats-json", type=Path, default=None, help="write counters and round-trip latency here at exit")
-    g = p.add_argument_group("link impairments (--no-lockstep only; both directions unless noted; seeded)")
+    g = p.add_argument_group("link impairments (both directions unless noted; seeded): on the wall clock with "
+                             "--no-lockstep, else in simulated time from the first armed command on")
     g.add_argument("--loss", type=probability, default=0.0, help="probability a datagram is lost")
     g.add_argument("--delay-ms", type=non_negative_float, default=0.0, help="fixed delay, ms")
     g.add_argument("--jitter-ms", type=non_negative_float, default=0.0,
                    help="extra delay uniform in [0, J] ms, order kept")
-    g.add_argument("--dup", type=probability, default=0.0, help="probability a datagram arrives twice")
+    g.add_argument("--dup", type=probability, default=0.0, help="probability a datagram arrives twice "
+                   "(--no-lockstep only)")
     g.add_argument("--reorder", type=probability, default=0.0,
-                   help="probability a datagram is overtaken by the next one")
+                   help="probability a datagram is overtaken by the next one (--no-lockstep only)")
     g.add_argument("--stall-at", type=non_negative_float, default=None, metavar="T",
                    help="at simulated time T s the plant stops sending samples for --stall-ms (physics goes on)")
     g.add_argument("--stall-ms", type=non_negative_float, default=100.0, help="IMU stall length, ms (default 100)")
@@ -157,7 +159,7 @@ def check(cfg: ServeConfig) -> ServeConfig:
     problem = cfg.impairment.check()
     if problem:
         raise ConfigError(problem)
-    if cfg.impairment.active and cfg.lockstep:
-        raise ConfigError("link impairments (--loss, --delay-ms, ...) need --no-lockstep: in lockstep a lost "
-                          "datagram only pauses simulated time")
+    if cfg.lockstep and (cfg.impairment.dup or cfg.impairment.reorder):
+        raise ConfigError("--dup and --reorder need --no-lockstep: in lockstep the link is impaired in simulated "
+                          "time, where only --loss, --delay-ms, --jitter-ms and --stall-at have a meaning")
     return cfg
