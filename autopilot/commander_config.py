@@ -17,7 +17,6 @@ from autopilot.controller_config import ControllerConfig
 from autopilot.core import AttitudeLoopGains, FlightCore
 from autopilot.eso import EsoGains
 from autopilot.modes import ModeLimits
-from autopilot.motor_model import MotorModelConfig
 from autopilot.params import ParamRegistry
 from autopilot.rate_control import AdrcRateController, PidGains, PidRateController
 from autopilot.vehicle import Vehicle
@@ -128,6 +127,5 @@ def retune_core(core: FlightCore, cfg: ControllerConfig, alt: AltitudeGains, kin
     core.altitude.gains = alt
     core.attitude_gains = AttitudeLoopGains(cfg.attitude_p_1_s, cfg.attitude_rate_max_rad_s)
     m = core.motor_config
-    core.set_motor_config(MotorModelConfig(cfg.adrc.motor_tau_s, m.delay_steps, cfg.adrc.motor_lead_tau_s,
-                                           m.rotor_inertia_kg_m2, m.rotor_speed_max_rad_s))
+    core.set_motor_config(dataclasses.replace(m, tau_s=cfg.adrc.motor_tau_s, lead_tau_s=cfg.adrc.motor_lead_tau_s))
     return True

@@ -87,5 +87,5 @@ def build_core(kind: str, model: Vehicle, cfg: ControllerConfig,
         estimator=Estimator(EstimatorGains(gravity_m_s2=model.gravity_m_s2)),
         attitude_gains=AttitudeLoopGains(cfg.attitude_p_1_s, cfg.attitude_rate_max_rad_s),
         motor_config=MotorModelConfig(cfg.adrc.motor_tau_s, cfg.adrc.motor_delay_steps, cfg.adrc.motor_lead_tau_s,
-                                      model.rotor_inertia_kg_m2, model.rotor_speed_max_rad_s),
+                                      model.rotor_inertia_kg_m2, model.rotor_speed_max_rad_s, model.torque_coef_m),
     )

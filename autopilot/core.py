@@ -147,9 +147,10 @@ class FlightCore:
             bounds = motors.reachable_thrust_n(dt_s, lead)
             # Yaw is not led: a rotor's spin-up reaction torque (J_r dOmega/dt) is
             # tens of times its drag torque, so a one-step lead on the yaw split
-            # turns the yaw loop into a two-sample limit cycle. The yaw share
-            # goes through the motor lag, as it would without lead.
-            self._yaw_nm += motors.led_lag_alpha * (torque[2] - self._yaw_nm)
+            # turns the yaw loop into a two-sample limit cycle. The yaw share is
+            # slowed so drag plus reaction deliver what the law asks
+            # (autopilot/motor_model.py, yaw_share_alpha).
+            self._yaw_nm += motors.yaw_share_alpha(dt_s) * (torque[2] - self._yaw_nm)
             alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm), bounds, lead)
         else:
             alloc = Allocation(MOTORS_OFF, 0.0, ZERO3, False)

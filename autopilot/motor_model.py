@@ -15,6 +15,23 @@ rotors really produce, or the lag is read as disturbance):
 Speeds are fractions of the rotor's maximum (the allocator's and the wire's
 unit); thrust is T_max m^2. The model state advances with the clipped
 command, so saturation is modelled too.
+
+3. Say how fast the yaw share may move (``yaw_share_alpha``). A rotor's
+   yaw torque is its drag k_m T plus the reaction J_r dOmega/dt of spinning
+   it up, and at hover the reaction is the larger part of any change faster
+   than ~7 rad/s: a yaw share that moves the drag torque by d(tau) delivers
+   (1 + T_r s) d(tau), T_r = J_r Omega_max sum(1/m_i) / (8 k_m T_max) (0.14 s
+   at hover on the paper's vehicle). Passed through the motor lag only, as
+   it was, the yaw loop ran at (1 + T_r s) / (1 + tau_m s) = 5.6x its
+   design gain above ~40 rad/s, a crossover near 330 rad/s where one step of
+   command delay the model does not know of (2 ms jitter at 500 Hz) leaves
+   no phase margin: a ~60 Hz limit cycle at the yaw torque bound, the
+   observer reading the mistimed reaction as a disturbance of several N m.
+   Through 1 / (1 + k T_r s) (k = ``yaw_filter_scale``, 2) the rotors
+   deliver the law's yaw torque at low frequency and 1/k of it above
+   ~3.6 rad/s: the yaw rate loop runs at half the roll/pitch bandwidth
+   there, as the PID baseline's yaw P (30 vs 60 1/s) and PX4's defaults
+   have it.
 """
 
 from __future__ import annotations
@@ -26,6 +43,9 @@ from dataclasses import dataclass
 from autopilot.frames import Vec3
 
 Quad = tuple[float, float, float, float]
+# Below this speed fraction T_r's linearisation (dm = dT / (2 T_max m)) is not used: a stopped rotor would
+# freeze the yaw share for good. 0.1 = 1 % of the rotor's thrust.
+_YAW_SPEED_FLOOR = 0.1
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,11 +55,13 @@ class MotorModelConfig:
     lead_tau_s: float | None = None  # effective time constant after compensation; None = no lead
     rotor_inertia_kg_m2: float = 0.0  # J_r: accelerating a rotor yaws the body (reaction torque)
     rotor_speed_max_rad_s: float = 1000.0
+    torque_coef_m: float = 0.0  # k_m, drag torque per thrust; 0 = the yaw share is not slowed for the reaction
+    yaw_filter_scale: float = 2.0  # k: the yaw share's time constant is k T_r (see the module docstring)
 
 
 class MotorModel:
     __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n", "_yaw_signs",
-                 "_static_bounds", "_deadbeat", "led_lag_alpha", "_react_k")
+                 "_static_bounds", "_deadbeat", "led_lag_alpha", "_react_k", "_yaw_k", "_yaw_tau_min_s")
 
     def __init__(self, cfg: MotorModelConfig, thrust_max_n: float, yaw_signs: Quad = (1.0, 1.0, -1.0, -1.0)) -> None:
         self.cfg = cfg
@@ -56,6 +78,8 @@ class MotorModel:
         # Per-step factor of the modelled lag when a lead is active, 1 otherwise (set with dt).
         self.led_lag_alpha = 1.0
         self._react_k = 0.0
+        self._yaw_k = 0.0
+        self._yaw_tau_min_s = 0.0
         self.reset((0.0, 0.0, 0.0, 0.0))
 
     def set_config(self, cfg: MotorModelConfig) -> None:
@@ -85,12 +109,38 @@ class MotorModel:
         self.led_lag_alpha = self._alpha if self._lead_gain != 1.0 else 1.0
         # Reaction torque per unit of speed-fraction change over one step (N m).
         self._react_k = self.cfg.rotor_inertia_kg_m2 * self.cfg.rotor_speed_max_rad_s / dt_s
+        # yaw_share_alpha: k T_r = _yaw_k sum(1/m_i), at least tau_m when led; nothing for instant rotors.
+        c = self.cfg
+        reacting = tau > 0.0 and c.torque_coef_m > 0.0 and c.rotor_inertia_kg_m2 > 0.0
+        self._yaw_k = (c.yaw_filter_scale * c.rotor_inertia_kg_m2 * c.rotor_speed_max_rad_s
+                       / (8.0 * c.torque_coef_m * self._thrust_max_n)) if reacting else 0.0
+        self._yaw_tau_min_s = tau if (tau > 0.0 and self._lead_gain != 1.0) else 0.0
         self._dt_s = dt_s
 
     def _thrusts(self, start: Quad, end: Quad) -> Quad:
         # Mean of T_max m^2 over the interval, m moving linearly from start to end.
         t = self._thrust_max_n
         return tuple(t * (a * a + a * b + b * b) / 3.0 for a, b in zip(start, end))  # type: ignore[return-value]
+
+    def yaw_share_alpha(self, dt_s: float) -> float:
+        """Per-step factor of the low-pass the allocator's yaw share goes through (1 = none).
+
+        Time constant k T_r at the modelled speeds (module docstring, item 3), at
+        least tau_m when the command is led (the yaw share is never led); none for
+        instant rotors, which have no spin-up reaction in this model either.
+        """
+        if abs(dt_s - self._dt_s) > 1e-12:
+            self._retune(dt_s)
+        tr = 0.0
+        k = self._yaw_k
+        if k > 0.0:
+            f = _YAW_SPEED_FLOOR
+            m1, m2, m3, m4 = self._speed
+            tr = k * (1.0 / (m1 if m1 > f else f) + 1.0 / (m2 if m2 > f else f) + 1.0 / (m3 if m3 > f else f)
+                      + 1.0 / (m4 if m4 > f else f))
+        if tr < self._yaw_tau_min_s:
+            tr = self._yaw_tau_min_s
+        return 1.0 - math.exp(-dt_s / tr) if tr > 0.0 else 1.0
 
     def reachable_thrust_n(self, dt_s: float, lead: bool = True) -> tuple[Quad, Quad]:
         """Per-rotor thrust range the rotors can reach by the end of the next interval.

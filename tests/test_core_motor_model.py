@@ -85,3 +85,56 @@ def test_reachable_thrust_brackets_the_current_rotor_thrust_with_a_deadbeat_lead
     model.reset(HOVER)
     lo, hi = model.reachable_thrust_n(DT_S)
     assert all(0.0 <= a < thrust_of(0.6) < b <= T_MAX_N for a, b in zip(lo, hi))
+
+
+YAW = MotorModelConfig(tau_s=0.025, lead_tau_s=0.0, rotor_inertia_kg_m2=VEHICLE.rotor_inertia_kg_m2,
+                       rotor_speed_max_rad_s=VEHICLE.rotor_speed_max_rad_s, torque_coef_m=VEHICLE.torque_coef_m)
+
+
+def reaction_time_constant_s(speeds: tuple[float, ...]) -> float:
+    """T_r: drag plus spin-up reaction of a yaw share is (1 + T_r s) times its drag (motor_model docstring)."""
+    return (VEHICLE.rotor_inertia_kg_m2 * VEHICLE.rotor_speed_max_rad_s * sum(1.0 / m for m in speeds)
+            / (8.0 * VEHICLE.torque_coef_m * T_MAX_N))
+
+
+def test_the_yaw_share_is_slowed_to_k_times_the_reaction_time_constant_at_the_modelled_speeds():
+    model = MotorModel(YAW, T_MAX_N)
+    model.reset(HOVER)
+    tr = reaction_time_constant_s(HOVER)
+    assert tr > 4 * YAW.tau_s  # the reaction, not the motor lag, sets the pace
+    assert model.yaw_share_alpha(DT_S) == pytest.approx(1.0 - math.exp(-DT_S / (YAW.yaw_filter_scale * tr)))
+    slow = (0.3, 0.3, 0.3, 0.3)  # slower rotors: a thrust change needs a larger speed change
+    model.reset(slow)
+    assert model.yaw_share_alpha(DT_S) == pytest.approx(
+        1.0 - math.exp(-DT_S / (YAW.yaw_filter_scale * reaction_time_constant_s(slow))))
+
+
+def test_a_drag_plus_reaction_yaw_step_delivers_the_asked_torque_over_k():
+    """Linearised at hover: a small yaw share step through the filter, deadbeat rotors (the lead), delivers
+    drag + reaction = 1/k of the step at first, rising to all of it, never more."""
+    model = MotorModel(YAW, T_MAX_N)
+    model.reset(HOVER)
+    a = model.yaw_share_alpha(DT_S)
+    k_m, m0 = VEHICLE.torque_coef_m, HOVER[0]
+    drag_per_speed = 2.0 * k_m * T_MAX_N * m0  # d(k_m sum s_i T_i) / d(sum s_i m_i), T_i = T_max m_i^2
+    react_per_speed_rate = VEHICLE.rotor_inertia_kg_m2 * VEHICLE.rotor_speed_max_rad_s
+    ask, share, speed = 0.01, 0.0, 0.0
+    delivered = []
+    for _ in range(2000):
+        share += a * (ask - share)
+        new_speed = share / drag_per_speed
+        delivered.append(drag_per_speed * new_speed + react_per_speed_rate * (new_speed - speed) / DT_S)
+        speed = new_speed
+    assert delivered[0] == pytest.approx(ask / YAW.yaw_filter_scale, rel=0.02)
+    assert all(d <= ask * (1 + 1e-9) for d in delivered) and delivered[-1] == pytest.approx(ask, rel=0.01)
+
+
+def test_without_a_drag_model_or_with_instant_rotors_the_yaw_share_follows_the_old_rules():
+    led_lag_only = MotorModel(MotorModelConfig(tau_s=0.025, lead_tau_s=0.0), T_MAX_N)
+    assert led_lag_only.yaw_share_alpha(DT_S) == pytest.approx(1.0 - math.exp(-DT_S / 0.025))  # the motor lag
+    assert MotorModel(MotorModelConfig(tau_s=0.025), T_MAX_N).yaw_share_alpha(DT_S) == 1.0  # no lead, no drag
+    instant = MotorModel(MotorModelConfig(tau_s=0.0, rotor_inertia_kg_m2=2e-5, torque_coef_m=0.016), T_MAX_N)
+    assert instant.yaw_share_alpha(DT_S) == 1.0  # no spin-up reaction modelled
+    stopped = MotorModel(YAW, T_MAX_N)
+    stopped.reset((0.0, 0.0, 0.0, 0.0))
+    assert 0.0 < stopped.yaw_share_alpha(DT_S) < 1.0  # the speed floor: a stopped rotor does not freeze yaw

@@ -1,14 +1,22 @@
 """A lossy sim link: the SITL's impairments (sitl/lossy_link.py), the daemon's IMU watch, and flights over it.
 
-The flights run the SITL free-running at real time (--no-lockstep --speed 1),
-so they take real seconds: a quick takeoff to 3 m with the flip queued,
-judged by the truth log. COM_IMU_LOSS_T (50 ms) is a sensor-time gap: lost
-samples leave 4 ms gaps and jitter none at all (time_usec is the sample's
-time, not its arrival's), so only a real stall (25 samples in a row) trips it.
+The wall-clock flights run the SITL free-running at real time (--no-lockstep
+--speed 1), so they take real seconds: a quick takeoff to 3 m with the flip
+queued, judged by the truth log. COM_IMU_LOSS_T (50 ms) is a sensor-time gap:
+lost samples leave 4 ms gaps and jitter none at all (time_usec is the
+sample's time, not its arrival's), so only a real stall (25 samples in a row)
+trips it.
+
+10 % loss with 2 ms of jitter is flown in simulated time (SimTimeLink): in
+the offline loop (config/scenarios/double_flip_lossy_jitter.yaml) and over
+the real protocol with the lockstep SITL, where most answers act a step or
+two late exactly as on the wall clock, but the same way every run whatever
+the machine's load. ``make fuzz`` flies it on the wall clock too.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -19,7 +27,9 @@ import pytest
 import harness
 from autopilot.imu_watch import ImuWatch, Verdict
 from benchmarks import lossy
-from sitl.lossy_link import Impairment, LossyLink
+from sitl import offline
+from sitl.lossy_link import Impairment, LossyLink, SimTimeLink
+from sitl.scenario import load_scenario
 
 STEP_S = 0.002
 STEP_US = 2000
@@ -63,10 +73,58 @@ def test_a_stall_holds_back_samples_for_its_length_of_simulated_time() -> None:
     assert stalled == list(range(500, 550))
 
 
-def test_impairments_without_no_lockstep_are_refused_with_exit_2() -> None:
-    r = subprocess.run([sys.executable, "-m", "sitl", "serve", "--loss", "0.1"], cwd=harness.REPO, env=harness.env(),
+@pytest.mark.parametrize("flag", ["--dup", "--reorder"])
+def test_duplication_and_reordering_without_no_lockstep_are_refused_with_exit_2(flag: str) -> None:
+    r = subprocess.run([sys.executable, "-m", "sitl", "serve", flag, "0.1"], cwd=harness.REPO, env=harness.env(),
                        capture_output=True, text=True, timeout=30)
-    assert r.returncode == 2 and "--no-lockstep" in r.stderr
+    assert r.returncode == 2 and "--no-lockstep" in r.stderr, r.stderr
+
+
+# --- the link in simulated time (lockstep SITL, offline loop) ---------------------------------------------------
+
+def through_sim_link(imp: Impairment, n: int) -> tuple[SimTimeLink, list[int | None]]:
+    """Feed n steps; the controller answers each sample it gets with the sample's index. Per step: which
+    sample's answer acted (None before the first one)."""
+    link = SimTimeLink(imp, STEP_S)
+    acted: list[int | None] = []
+    held: int | None = None
+    for k in range(n):
+        if link.sample_reaches_controller(k):
+            link.answer(k)
+        held = link.acting(k, held)  # type: ignore[assignment]
+        acted.append(held)
+    return link, acted
+
+
+def test_an_unimpaired_sim_link_applies_every_answer_over_its_own_step() -> None:
+    link, acted = through_sim_link(Impairment(seed=1), 100)
+    assert acted == list(range(100))
+    assert link.counts.ages == {0: 100} and link.counts.late_fraction() == 0.0
+
+
+def test_a_delay_over_one_period_makes_every_answer_act_a_whole_step_late() -> None:
+    link, acted = through_sim_link(Impairment(delay_ms=0.6, seed=1), 100)  # 1.2 ms round trip: in time
+    assert acted == list(range(100))
+    link, acted = through_sim_link(Impairment(delay_ms=1.5, seed=1), 100)  # 3 ms: one step late
+    assert acted == [None, *range(99)] and link.counts.ages == {1: 99}
+
+
+def test_sim_link_loss_and_jitter_are_seeded_and_a_newer_answer_overtakes_an_older_one() -> None:
+    imp = Impairment(loss=0.1, jitter_ms=2.0, delay_ms=0.4, seed=1)
+    a, acted = through_sim_link(imp, 5000)
+    _, again = through_sim_link(imp, 5000)
+    _, other = through_sim_link(Impairment(loss=0.1, jitter_ms=2.0, delay_ms=0.4, seed=2), 5000)
+    assert acted == again and acted != other
+    assert 0.08 < a.counts.samples_lost / 5000 < 0.12 and 0.08 < a.counts.answers_lost / 4500 < 0.12
+    assert {0, 1, 2} <= a.counts.ages.keys() and 0.75 < a.counts.late_fraction() < 0.95
+    got = [x for x in acted if x is not None]
+    assert got == sorted(got)  # order kept: the plant never goes back to an older answer
+    assert len(set(got)) < 0.9 * 4500 * 0.9  # many answers were overtaken before they could act
+
+
+def test_a_stall_holds_back_samples_in_simulated_time_too() -> None:
+    link, acted = through_sim_link(Impairment(stall_at_s=1.0, stall_ms=100.0), 1000)
+    assert link.counts.samples == 950 and acted[549] == 499  # steps 500..549 sent nothing: the plant held
 
 
 def test_the_imu_watch_drops_reordered_samples_answers_resends_and_reports_losses() -> None:
@@ -92,17 +150,14 @@ def test_the_imu_watch_drops_reordered_samples_answers_resends_and_reports_losse
 LOSS_10 = ["--loss", "0.1", "--dup", "0.01", "--reorder", "0.01", "--link-seed", "1"]
 
 
-# The 2 ms jitter case is measured by `make fuzz` (benchmarks/lossy.py), not asserted here: on the wall
-# clock, with ~85 % of commands acting a step late, its outcome depends on how the shared VM schedules
-# the two processes (it failed 2 runs in 3 on a quiet machine for the PID baseline as well).
+# The 2 ms jitter case is asserted in simulated time below; on the wall clock (`make fuzz`), with ~85 % of
+# commands acting a step late, its outcome also depends on how the shared VM schedules the two processes.
 @pytest.mark.parametrize(("controller", "impair", "level_deg"), [
     ("adrc", LOSS_10, 2.0),
 ], ids=["adrc-10pct-loss"])
 def test_the_double_flip_over_a_lossy_link_ends_level(tmp_path: Path, controller: str, impair: list[str],
                                                       level_deg: float) -> None:
-    """ADRC (the default) over 10 % loss in both directions, 1 % duplicated, 1 % reordered; with 2 ms of jitter
-    on top (most answers then act a step late) the PID baseline. ADRC with that jitter keeps a ~1.5 rad/s yaw
-    wobble after the flip (within 5 deg of level, but never 'complete'): ``make fuzz``'s sweep measures it."""
+    """ADRC (the default) over 10 % loss in both directions, 1 % duplicated, 1 % reordered, on the wall clock."""
     extra = None
     if controller == "pid":
         (tmp_path / "pid.yaml").write_text("ATT_CTRL: 1\n")
@@ -135,3 +190,77 @@ def test_a_100ms_imu_stall_in_flight_triggers_the_imu_failsafe_motors_off(tmp_pa
     assert -at_stall[lossy.Z] > 1.0, "the vehicle was not flying when the IMU stalled"
     after = a[t > stall_at_s + 0.15]  # the gap is seen at the first sample after it: motors off from then
     assert np.all(after[:, lossy.M1:lossy.M1 + 4] == 0.0) and np.all(after[:, lossy.ARMED] == 0.0)
+
+
+# --- 10 % loss + 2 ms jitter in simulated time ------------------------------------------------------------------
+
+JITTER_SCENARIO = harness.SCENARIOS / "double_flip_lossy_jitter.yaml"
+LEVEL_DEG = 5.0  # the issue: the double flip still ends within 5 deg of level
+COMPLETE_TILT_DEG, COMPLETE_RATE_RAD_S = 3.0, 0.5  # what the daemon asks before it says "FLIP: complete"
+LATE_MIN = 0.75  # at least this share of commands act a step late or more (wall clock: ~85 %)
+
+
+def fly_jitter_offline(link_seed: int, *, motor_config: dict[str, float] | None = None,
+                       monkeypatch: pytest.MonkeyPatch | None = None) -> offline.OfflineResult:
+    scn = load_scenario(JITTER_SCENARIO)
+    scn = dataclasses.replace(scn, spec=dataclasses.replace(scn.spec, link=dataclasses.replace(scn.spec.link,
+                                                                                           seed=link_seed)))
+    if motor_config is not None and monkeypatch is not None:
+        make = offline.make_core
+
+        def patched(s, controller):  # type: ignore[no-untyped-def]
+            core = make(s, controller)
+            core.set_motor_config(dataclasses.replace(core.motor_config, **motor_config))
+            return core
+
+        monkeypatch.setattr(offline, "make_core", patched)
+    return offline.run_offline(scn, "adrc", record=False)
+
+
+@pytest.mark.parametrize("link_seed", [1, 2, 3, 4, 5])
+def test_offline_double_flip_over_10pct_loss_and_2ms_jitter_ends_level_and_still(link_seed: int) -> None:
+    r = fly_jitter_offline(link_seed)
+    lk, m = r.link, r.metrics
+    assert lk is not None and lk.samples_lost > 0 and lk.answers_lost > 0
+    assert lk.late_fraction() > LATE_MIN and lk.ages.get(2, 0) > 0, lk
+    assert m.rotation_deg == pytest.approx(720.0, abs=10.0)
+    assert m.tilt_after_settle_deg < COMPLETE_TILT_DEG < LEVEL_DEG, m
+    assert m.rate_after_settle_rad_s < COMPLETE_RATE_RAD_S, m
+
+
+def test_the_yaw_wobble_came_from_slowing_the_yaw_share_by_the_motor_lag_only(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The cause, on the same flight: without the rotors' drag coefficient the yaw share is slowed by the motor
+    lag only (the old behaviour), the rotors' spin-up reaction makes the yaw loop ~5x too fast, and with the
+    answers acting a step late it limit-cycles at the yaw torque bound after the flip."""
+    m = fly_jitter_offline(1, motor_config={"torque_coef_m": 0.0}, monkeypatch=monkeypatch).metrics
+    assert m.rate_after_settle_rad_s > 2 * COMPLETE_RATE_RAD_S, m
+    assert m.saturation_time_s > 1.0, m  # the law at its (yaw) bound for most of the time after the flip
+
+
+JITTER_LINK = ["--loss", "0.1", "--jitter-ms", "2", "--delay-ms", "0.4", "--link-seed", "1"]
+
+
+def armed_rows(truth: Path, until_s: float) -> list[str]:
+    """Truth-log rows from arming to ``until_s``, the time column made relative to arming."""
+    rows = [r.split(",") for r in truth.read_text().splitlines()[1:]]
+    first = next(i for i, r in enumerate(rows) if r[lossy.ARMED] == "1")
+    t0 = float(rows[first][lossy.T])
+    return [repr(round(float(r[lossy.T]) - t0, 6)) + "," + ",".join(r[1:]) for r in rows[first:]
+            if float(r[lossy.T]) <= until_s]
+
+
+def test_the_double_flip_over_10pct_loss_and_2ms_jitter_in_simulated_time_ends_level_and_completes(
+        tmp_path: Path) -> None:
+    """Through the real protocol (lockstep SITL, daemon, GCS), the link impaired in simulated time: twice,
+    the second flight identical to the first from arming on, so the outcome does not depend on the load."""
+    flights = [lossy.lockstep_flight(tmp_path / name, JITTER_LINK) for name in ("a", "b")]
+    for r in flights:
+        sl = r.sitl["sim_link"]
+        assert sl["samples_lost"] > 0 and sl["answers_lost"] > 0 and sl["late_fraction"] > LATE_MIN, sl
+        assert r.rotation_deg == pytest.approx(720.0, abs=10.0), lossy.line("lockstep", r)
+        assert r.tilt_after_deg < LEVEL_DEG, lossy.line("lockstep", r)
+        assert r.complete and r.armed_at_end and r.min_altitude_m > 0.5, lossy.line("lockstep", r)
+        assert not any("IMU stale" in t or "IMU lost" in t for t in r.statustexts), r.statustexts
+    a, b = (armed_rows(tmp_path / n / "sitl_truth.csv", r.flip_window_s[1] + 3.0) for n, r in zip("ab", flights))
+    assert len(a) > 2000 and a == b
