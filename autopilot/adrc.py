@@ -66,19 +66,21 @@ def adrc_torque(
     qx = aw * bx + ax * bw + ay * bz - az * by
     qy = aw * by - ax * bz + ay * bw + az * bx
     qz = aw * bz + ax * by - ay * bx + az * bw
-    # R(q~)^T v = v + 2w (u x v) + 2 u x (u x v), u = -q~v, for v = w_d and w_d_dot.
+    # R(q~)^T v = v + 2w (u x v) + 2 u x (u x v), u = -q~v, for v = w_d and w_d_dot;
+    # t = 2 (u x v) = (2u) x v exactly (a power-of-two scale rounds the same).
     ux, uy, uz = -qx, -qy, -qz
+    u2x, u2y, u2z = -2.0 * qx, -2.0 * qy, -2.0 * qz
     vx, vy, vz = rate_d_rad_s
-    tx = 2.0 * (uy * vz - uz * vy)
-    ty = 2.0 * (uz * vx - ux * vz)
-    tz = 2.0 * (ux * vy - uy * vx)
+    tx = u2y * vz - u2z * vy
+    ty = u2z * vx - u2x * vz
+    tz = u2x * vy - u2y * vx
     rx = vx + qw * tx + (uy * tz - uz * ty)
     ry = vy + qw * ty + (uz * tx - ux * tz)
     rz = vz + qw * tz + (ux * ty - uy * tx)
     vx, vy, vz = rate_d_dot_rad_s2
-    tx = 2.0 * (uy * vz - uz * vy)
-    ty = 2.0 * (uz * vx - ux * vz)
-    tz = 2.0 * (ux * vy - uy * vx)
+    tx = u2y * vz - u2z * vy
+    ty = u2z * vx - u2x * vz
+    tz = u2x * vy - u2y * vx
     dx = vx + qw * tx + (uy * tz - uz * ty)
     dy = vy + qw * ty + (uz * tx - ux * tz)
     dz = vz + qw * tz + (ux * ty - uy * tx)
@@ -99,9 +101,9 @@ def adrc_torque(
     sz = lam * (ez + rho * qz)
     sz = n if sz > n else (-n if sz < -n else sz)
     # d/dt (R~^T w_d) = R~^T w_d_dot - w~ x w_r: feed-forward of the reference.
-    ox = -jx * sx - zx + jx * (dx - (ey * rz - ez * ry))
-    oy = -jy * sy - zy + jy * (dy - (ez * rx - ex * rz))
-    oz = -jz * sz - zz + jz * (dz - (ex * ry - ey * rx))
+    ox = jx * ((dx - (ey * rz - ez * ry)) - sx) - zx
+    oy = jy * ((dy - (ez * rx - ex * rz)) - sy) - zy
+    oz = jz * ((dz - (ex * ry - ey * rx)) - sz) - zz
     # x - x is 0 only for finite x: NaN and inf become zero torque, so the bound holds.
     ox = 0.0 if ox - ox != 0.0 else (mx if ox > mx else (-mx if ox < -mx else ox))
     oy = 0.0 if oy - oy != 0.0 else (my if oy > my else (-my if oy < -my else oy))

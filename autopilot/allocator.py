@@ -43,23 +43,27 @@ def _span(a1: float, a2: float, a3: float, a4: float, b1: float, b2: float, b3: 
 
 
 class Allocator:
-    """Per-rotor geometry as plain floats in slots: allocate runs every control step."""
+    """PX4's quad-X layout, written out: allocate runs every control step.
 
-    __slots__ = ("_a", "_km", "_tmax", "_pos", "_yaw", "_signs", "_lo0", "_hi0", "_geom")
+    Rotors 1..4 at (x, y) = (a, a), (-a, -a), (a, -a), (-a, a), a = L / sqrt(2),
+    yaw signs +1, +1, -1, -1 (vehicle.rotor_positions_m / rotor_yaw_signs; any
+    other layout is refused). The symmetry halves the per-rotor arithmetic:
+    rotor 2's roll/pitch share is minus rotor 1's, rotor 4's minus rotor 3's.
+    """
+
+    __slots__ = ("_a", "_km", "_tmax", "_k4a", "_lo0", "_hi0")
 
     def __init__(self, vehicle: Vehicle) -> None:
-        self._a = vehicle.arm_length_m / math.sqrt(2.0)
+        a = vehicle.arm_length_m / math.sqrt(2.0)
+        expected = ((a, a, 0.0), (-a, -a, 0.0), (a, -a, 0.0), (-a, a, 0.0))
+        if vehicle.rotor_positions_m() != expected or vehicle.rotor_yaw_signs() != (1.0, 1.0, -1.0, -1.0):
+            raise ValueError("the allocator is written for PX4's quad-X rotor layout")
+        self._a = a
         self._km = vehicle.torque_coef_m
         self._tmax = vehicle.rotor_thrust_max_n
-        self._pos = vehicle.rotor_positions_m()
-        self._yaw = vehicle.rotor_yaw_signs()
-        self._signs = tuple((p[0] / self._a, p[1] / self._a) for p in self._pos)
+        self._k4a = 1.0 / (4.0 * a)
         self._lo0 = (0.0, 0.0, 0.0, 0.0)
         self._hi0 = (self._tmax,) * 4
-        (sx1, sy1), (sx2, sy2), (sx3, sy3), (sx4, sy4) = self._signs
-        # Everything allocate() needs, in the order it unpacks it.
-        self._geom = (sx1, sy1, sx2, sy2, sx3, sy3, sx4, sy4, 1.0 / (4.0 * self._a), *self._yaw,
-                      *(p[0] for p in self._pos), *(p[1] for p in self._pos), self._km, self._tmax)
 
     @property
     def rotor_thrust_max_n(self) -> float:
@@ -71,8 +75,7 @@ class Allocator:
         """Rotor targets for a collective (N) and torque (N m) within per-rotor thrust bounds.
 
         ``bounds_n`` = (lo, hi) per rotor, what the rotors can reach over the
-        next interval (from the motor model); default [0, T_max]. Unrolled over
-        the four rotors: this runs every control step.
+        next interval (from the motor model); default [0, T_max].
         """
         tx, ty, tz = torque_nm
         if not math.isfinite(thrust_n + tx + ty + tz):
@@ -83,16 +86,14 @@ class Allocator:
         tx = tx if -big < tx < big else math.copysign(big, tx)
         ty = ty if -big < ty < big else math.copysign(big, ty)
         tz = tz if -big < tz < big else math.copysign(big, tz)
-        (sx1, sy1, sx2, sy2, sx3, sy3, sx4, sy4, k4a, s1, s2, s3, s4,
-         px1, px2, px3, px4, py1, py2, py3, py4, km, tmax) = self._geom
+        km, tmax = self._km, self._tmax
         lo, hi = bounds_n if bounds_n is not None else (self._lo0, self._hi0)
         l1, l2, l3, l4 = lo
         h1, h2, h3, h4 = hi
-        # Roll/pitch share of each rotor: tau_x = sum(-y_i T_i), tau_y = sum(x_i T_i).
-        r1 = (sx1 * ty - sy1 * tx) * k4a
-        r2 = (sx2 * ty - sy2 * tx) * k4a
-        r3 = (sx3 * ty - sy3 * tx) * k4a
-        r4 = (sx4 * ty - sy4 * tx) * k4a
+        # Roll/pitch share of each rotor, from tau_x = sum(-y_i T_i), tau_y = sum(x_i T_i).
+        r1 = (ty - tx) * self._k4a
+        r3 = (ty + tx) * self._k4a
+        r2, r4 = -r1, -r3
         saturated = False
         c_lo, c_hi = _span(l1 - r1, l2 - r2, l3 - r3, l4 - r4, h1 - r1, h2 - r2, h3 - r3, h4 - r4)
         if c_lo > c_hi:
@@ -111,7 +112,8 @@ class Allocator:
                 if kk < k:
                     k = kk
             k = k if k > 0.0 else 0.0
-            r1, r2, r3, r4 = r1 * k, r2 * k, r3 * k, r4 * k
+            r1, r3 = r1 * k, r3 * k
+            r2, r4 = -r1, -r3
             saturated = True
             c_lo, c_hi = _span(l1 - r1, l2 - r2, l3 - r3, l4 - r4, h1 - r1, h2 - r2, h3 - r3, h4 - r4)
         # Airmode: slide the collective so the roll/pitch demand fits.
@@ -124,48 +126,49 @@ class Allocator:
                 if r < 0.0 and c + r < lo_i:
                     kk = (c - lo_i) / -r
                     k = min(k, kk if kk > 0.0 else 0.0)
-            r1, r2, r3, r4 = r1 * k, r2 * k, r3 * k, r4 * k
+            r1, r3 = r1 * k, r3 * k
+            r2, r4 = -r1, -r3
             c_lo, saturated = c, True
         if c < c_lo:
             c, saturated = c_lo, True
         elif c > c_hi:
             c, saturated = (c_hi if c_hi > c_lo else c_lo), True
         # Yaw last: the largest fraction of it that keeps every rotor in range.
+        # Rotors 1 and 2 take +ys, rotors 3 and 4 -ys.
         ys = tz / (4.0 * km) if km > 0 else 0.0
         b1, b2, b3, b4 = c + r1, c + r2, c + r3, c + r4
-        y1, y2, y3, y4 = s1 * ys, s2 * ys, s3 * ys, s4 * ys
-        if l1 <= b1 + y1 <= h1 and l2 <= b2 + y2 <= h2 and l3 <= b3 + y3 <= h3 and l4 <= b4 + y4 <= h4:
-            ky = ys
-        else:
-            # Per rotor: the fraction of its yaw share that keeps it in range (unrolled).
+        t1, t2, t3, t4 = b1 + ys, b2 + ys, b3 - ys, b4 - ys
+        if not (l1 <= t1 <= h1 and l2 <= t2 <= h2 and l3 <= t3 <= h3 and l4 <= t4 <= h4):
             k = 1.0
-            if y1 > 0.0 and b1 + y1 > h1:
-                k = (h1 - b1) / y1
-            elif y1 < 0.0 and b1 + y1 < l1:
-                k = (l1 - b1) / y1
-            if y2 > 0.0 and b2 + y2 > h2:
-                kk = (h2 - b2) / y2
-                k = kk if kk < k else k
-            elif y2 < 0.0 and b2 + y2 < l2:
-                kk = (l2 - b2) / y2
-                k = kk if kk < k else k
-            if y3 > 0.0 and b3 + y3 > h3:
-                kk = (h3 - b3) / y3
-                k = kk if kk < k else k
-            elif y3 < 0.0 and b3 + y3 < l3:
-                kk = (l3 - b3) / y3
-                k = kk if kk < k else k
-            if y4 > 0.0 and b4 + y4 > h4:
-                kk = (h4 - b4) / y4
-                k = kk if kk < k else k
-            elif y4 < 0.0 and b4 + y4 < l4:
-                kk = (l4 - b4) / y4
-                k = kk if kk < k else k
+            if ys > 0.0:  # 1 and 2 may pass their top, 3 and 4 their bottom
+                if t1 > h1:
+                    k = (h1 - b1) / ys
+                if t2 > h2:
+                    kk = (h2 - b2) / ys
+                    k = kk if kk < k else k
+                if t3 < l3:
+                    kk = (l3 - b3) / -ys
+                    k = kk if kk < k else k
+                if t4 < l4:
+                    kk = (l4 - b4) / -ys
+                    k = kk if kk < k else k
+            elif ys < 0.0:
+                if t1 < l1:
+                    k = (l1 - b1) / ys
+                if t2 < l2:
+                    kk = (l2 - b2) / ys
+                    k = kk if kk < k else k
+                if t3 > h3:
+                    kk = (h3 - b3) / -ys
+                    k = kk if kk < k else k
+                if t4 > h4:
+                    kk = (h4 - b4) / -ys
+                    k = kk if kk < k else k
             if k < 1.0:
                 saturated = True
                 k = k if k > 0.0 else 0.0
             ky = k * ys
-        t1, t2, t3, t4 = b1 + s1 * ky, b2 + s2 * ky, b3 + s3 * ky, b4 + s4 * ky
+            t1, t2, t3, t4 = b1 + ky, b2 + ky, b3 - ky, b4 - ky
         # Round-off can step a hair outside [0, T_max]; the sqrt below must not see it.
         t1 = 0.0 if t1 < 0.0 else (tmax if t1 > tmax else t1)
         t2 = 0.0 if t2 < 0.0 else (tmax if t2 > tmax else t2)
@@ -173,16 +176,13 @@ class Allocator:
         t4 = 0.0 if t4 < 0.0 else (tmax if t4 > tmax else t4)
         inv = 1.0 / tmax
         sq = math.sqrt
-        # Delivered torque, as torque_from_thrusts computes it (written out here).
-        delivered = (-(py1 * t1 + py2 * t2 + py3 * t3 + py4 * t4), px1 * t1 + px2 * t2 + px3 * t3 + px4 * t4,
-                     km * (s1 * t1 + s2 * t2 + s3 * t3 + s4 * t4))
+        a = self._a
+        delivered = (a * ((t2 + t3) - (t1 + t4)), a * ((t1 + t3) - (t2 + t4)), km * ((t1 + t2) - (t3 + t4)))
         return Allocation((sq(t1 * inv), sq(t2 * inv), sq(t3 * inv), sq(t4 * inv)), t1 + t2 + t3 + t4,
                           delivered, saturated)
 
     def torque_of(self, thrusts: tuple[float, float, float, float]) -> Vec3:
-        """Body torque of four rotor thrusts (N): arm moments and drag torques, written out."""
+        """Body torque (N m) of four rotor thrusts (N): arm moments about x and y, drag torques about z."""
         t1, t2, t3, t4 = thrusts
-        g = self._geom
-        py1, py2, py3, py4 = g[17], g[18], g[19], g[20]
-        return (-(py1 * t1 + py2 * t2 + py3 * t3 + py4 * t4), g[13] * t1 + g[14] * t2 + g[15] * t3 + g[16] * t4,
-                g[21] * (g[9] * t1 + g[10] * t2 + g[11] * t3 + g[12] * t4))
+        a = self._a
+        return (a * ((t2 + t3) - (t1 + t4)), a * ((t1 + t3) - (t2 + t4)), self._km * ((t1 + t2) - (t3 + t4)))

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from autopilot.allocator import Allocation, Allocator
 from autopilot.altitude import AltitudeController
-from autopilot.estimator import Estimate, Estimator
+from autopilot.estimator import Estimator
 from autopilot.motor_model import MotorModel, MotorModelConfig
 from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, ZERO3
 from autopilot.rate_control import RateController, RateInput
@@ -68,7 +68,9 @@ class CoreOutput:
     motor_cmd: tuple[float, float, float, float]
     torque_cmd_nm: Vec3
     allocation: Allocation
-    estimate: Estimate
+    q_est: Quat  # the estimator's attitude, z and vz (NED, m, m/s) after this sample
+    z_m: float
+    vz_m_s: float
     q_d: Quat
     rate_d_rad_s: Vec3
     zeta_hat_nm: Vec3
@@ -94,6 +96,7 @@ class FlightCore:
 
     def __post_init__(self) -> None:
         self.allocator = Allocator(self.vehicle)
+        self._rate_input = RateInput(QUAT_IDENTITY, ZERO3, QUAT_IDENTITY, ZERO3, ZERO3)
         self._yaw_nm = 0.0
         self.motors = MotorModel(self.motor_config, self.vehicle.rotor_thrust_max_n, self.vehicle.rotor_yaw_signs())
 
@@ -119,10 +122,12 @@ class FlightCore:
         # A sum is finite only when every term is (see frames.is_finite3): one check for six values.
         if not (DT_MIN_S <= dt_s <= DT_MAX_S) or not math.isfinite(g[0] + g[1] + g[2] + a[0] + a[1] + a[2]):
             # A bad sample never reaches the estimator or the motors.
-            est = Estimate(self.estimator.q, ZERO3, self.estimator.z_m, self.estimator.vz_m_s, False)
-            return CoreOutput(MOTORS_OFF, ZERO3, Allocation(MOTORS_OFF, 0.0, ZERO3, True), est,
-                              self.reference.q_d, self.reference.rate_d_rad_s, self.controller.zeta_hat_nm, False)
-        est = self.estimator.update(g, a, imu.baro_alt_m, dt_s)
+            est = self.estimator
+            return CoreOutput(MOTORS_OFF, ZERO3, Allocation(MOTORS_OFF, 0.0, ZERO3, True), est.q, est.z_m,
+                              est.vz_m_s, self.reference.q_d, self.reference.rate_d_rad_s,
+                              self.controller.zeta_hat_nm, False)
+        est = self.estimator
+        est.update(g, a, imu.baro_alt_m, dt_s)
         ref = self.reference
         if sp.ref == _RATE:
             ref.rate_step(sp.rate_rad_s, sp.rate_dot_rad_s2, dt_s)
@@ -130,28 +135,32 @@ class FlightCore:
             ag = self.attitude_gains
             ref.attitude_step(sp.q_target, ag.gain_1_s, ag.rate_max_rad_s, dt_s)
         q = est.q
-        torque = self.controller.update(
-            RateInput(q, est.rate_rad_s, ref.q_d, ref.rate_d_rad_s, ref.rate_d_dot_rad_s2), dt_s)
+        # One RateInput per core, refilled: the controllers read it during update and keep no reference.
+        ri = self._rate_input
+        ri.q, ri.rate_rad_s, ri.q_d, ri.rate_d_rad_s, ri.rate_d_dot_rad_s2 = (q, g, ref.q_d, ref.rate_d_rad_s,
+                                                                             ref.rate_d_dot_rad_s2)
+        torque = self.controller.update(ri, dt_s)
+        z_m, vz_m_s = est.z_m, est.vz_m_s
         kind = sp.thrust
         if kind == _ALTITUDE:
             tilt_cos = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
-            thrust = self.altitude.thrust_for_altitude(sp.z_sp_m, est.z_m, est.vz_m_s, tilt_cos, dt_s)
+            thrust = self.altitude.thrust_for_altitude(sp.z_sp_m, z_m, vz_m_s, tilt_cos, dt_s)
         elif kind == _VELOCITY:
             tilt_cos = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
-            thrust = self.altitude.thrust_for_velocity(sp.vz_sp_m_s, est.vz_m_s, tilt_cos, dt_s)
+            thrust = self.altitude.thrust_for_velocity(sp.vz_sp_m_s, vz_m_s, tilt_cos, dt_s)
         else:
             thrust = sp.thrust_n if math.isfinite(sp.thrust_n) else 0.0
         motors = self.motors
         lead = sp.airmode
         if sp.motors_on:
-            bounds = motors.reachable_thrust_n(dt_s, lead)
+            lo, hi, yaw_alpha = motors.plan(dt_s, lead)
             # Yaw is not led: a rotor's spin-up reaction torque (J_r dOmega/dt) is
             # tens of times its drag torque, so a one-step lead on the yaw split
             # turns the yaw loop into a two-sample limit cycle. The yaw share is
             # slowed so drag plus reaction deliver what the law asks
             # (autopilot/motor_model.py, yaw_share_alpha).
-            self._yaw_nm += motors.yaw_share_alpha(dt_s) * (torque[2] - self._yaw_nm)
-            alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm), bounds, lead)
+            self._yaw_nm += yaw_alpha * (torque[2] - self._yaw_nm)
+            alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm), (lo, hi), lead)
         else:
             alloc = Allocation(MOTORS_OFF, 0.0, ZERO3, False)
         # No lead near the ground (airmode off): from stopped rotors a one-step lead
@@ -159,5 +168,5 @@ class FlightCore:
         cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
         acting = self.allocator.torque_of(thrusts)
         self.controller.push_delivered(alloc.torque_nm, (acting[0], acting[1], acting[2] + yaw_react_nm))
-        return CoreOutput(cmd, torque, alloc, est, ref.q_d, ref.rate_d_rad_s,
+        return CoreOutput(cmd, torque, alloc, q, z_m, vz_m_s, ref.q_d, ref.rate_d_rad_s,
                           self.controller.zeta_hat_nm, True)

@@ -31,16 +31,6 @@ class EstimatorGains:
     gravity_m_s2: float = 9.81
 
 
-# Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
-@dataclass(slots=True)
-class Estimate:
-    q: Quat
-    rate_rad_s: Vec3
-    z_m: float  # NED down, m
-    vz_m_s: float  # NED down, m/s
-    accel_trusted: bool
-
-
 class Estimator:
     __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
                  "_trusted_s", "_last_baro_m")
@@ -87,7 +77,9 @@ class Estimator:
         cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
         return (cr * cp, sr * cp, cr * sp, -sr * sp)
 
-    def update(self, gyro_rad_s: Vec3, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float) -> Estimate:
+    def update(self, gyro_rad_s: Vec3, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float) -> None:
+        """One sample in; the estimate is then ``q``, ``z_m``, ``vz_m_s``, ``accel_trusted`` (no
+        snapshot object: one per step cost more than the vertical channel)."""
         g = self.gains
         if not self._initialised:
             # First sample: tilt from gravity, so a vehicle started tilted knows it.
@@ -140,4 +132,3 @@ class Estimator:
             err = -baro_alt_m - self.z_m
             self.z_m += g.baro_pos_gain_1_s * err * dt_s
             self.vz_m_s += g.baro_vel_gain_1_s2 * err * dt_s
-        return Estimate(q, gyro_rad_s, self.z_m, self.vz_m_s, trusted)

@@ -161,26 +161,33 @@ def q_integrate(q: Quat, w_body: Vec3, dt_s: float) -> Quat:
     """Exact exponential-map step for constant body rate: q (x) exp(1/2 w dt).
 
     Paper-notes eq 7: exact integration so a 720 deg flip ends where the
-    integral of omega_d says; renormalised to stop round-off drift. Inlined
-    (exp, product, normalise): it runs twice per control step.
+    integral of omega_d says. Inlined (exp, product, normalise): it runs twice
+    per control step. The product of two unit quaternions is unit to round-off,
+    so the renormalisation that stops round-off drift is the first-order
+    1 / |p| ~ (3 - |p|^2) / 2, exact to double precision there; a q that is not
+    near unit gets the full normalisation.
     """
-    rx, ry, rz = w_body[0] * dt_s, w_body[1] * dt_s, w_body[2] * dt_s
+    wx, wy, wz = w_body
+    rx, ry, rz = wx * dt_s, wy * dt_s, wz * dt_s
     angle = math.sqrt(rx * rx + ry * ry + rz * rz)
     if not 1e-9 <= angle < 1e6:
         return q_normalize(q_mul(q, q_exp((rx, ry, rz))))
     half = 0.5 * angle
     s = math.sin(half) / angle
-    ew, ex, ey, ez = math.cos(half), rx * s, ry * s, rz * s
+    ew = math.cos(half)
+    ex = rx * s
+    ey = ry * s
+    ez = rz * s
     pw, px, py, pz = q
     w = pw * ew - px * ex - py * ey - pz * ez
     x = pw * ex + px * ew + py * ez - pz * ey
     y = pw * ey - px * ez + py * ew + pz * ex
     z = pw * ez + px * ey - py * ex + pz * ew
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    if not n > 1e-12 or not math.isfinite(n):
-        return QUAT_IDENTITY
-    k = 1.0 / n
-    return (w * k, x * k, y * k, z * k)
+    n2 = w * w + x * x + y * y + z * z
+    if 0.999999 < n2 < 1.000001:
+        k = 1.5 - 0.5 * n2
+        return (w * k, x * k, y * k, z * k)
+    return q_normalize((w, x, y, z))
 
 
 def q_from_axis_angle(axis: Vec3, angle_rad: float) -> Quat:

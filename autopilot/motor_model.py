@@ -61,7 +61,7 @@ class MotorModelConfig:
 
 class MotorModel:
     __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n", "_yaw_signs",
-                 "_static_bounds", "_deadbeat", "led_lag_alpha", "_react_k", "_yaw_k", "_yaw_tau_min_s")
+                 "_static_bounds", "_deadbeat", "_react_k", "_yaw_k", "_yaw_tau_min_s")
 
     def __init__(self, cfg: MotorModelConfig, thrust_max_n: float, yaw_signs: Quad = (1.0, 1.0, -1.0, -1.0)) -> None:
         self.cfg = cfg
@@ -75,8 +75,6 @@ class MotorModel:
         t = thrust_max_n
         self._static_bounds = ((0.0, 0.0, 0.0, 0.0), (t, t, t, t))
         self._deadbeat = False
-        # Per-step factor of the modelled lag when a lead is active, 1 otherwise (set with dt).
-        self.led_lag_alpha = 1.0
         self._react_k = 0.0
         self._yaw_k = 0.0
         self._yaw_tau_min_s = 0.0
@@ -106,7 +104,6 @@ class MotorModel:
             self._lead_gain = alpha_e / self._alpha
         # Only a one-step (deadbeat) lead lands exactly where the allocator plans.
         self._deadbeat = self._lead_gain != 1.0 and lead == 0.0
-        self.led_lag_alpha = self._alpha if self._lead_gain != 1.0 else 1.0
         # Reaction torque per unit of speed-fraction change over one step (N m).
         self._react_k = self.cfg.rotor_inertia_kg_m2 * self.cfg.rotor_speed_max_rad_s / dt_s
         # yaw_share_alpha: k T_r = _yaw_k sum(1/m_i), at least tau_m when led; nothing for instant rotors.
@@ -122,6 +119,34 @@ class MotorModel:
         t = self._thrust_max_n
         return tuple(t * (a * a + a * b + b * b) / 3.0 for a, b in zip(start, end))  # type: ignore[return-value]
 
+    def plan(self, dt_s: float, lead: bool = True) -> tuple[Quad, Quad, float]:
+        """What the allocator may plan with over the next interval, in one call per step:
+        (lo, hi) = ``reachable_thrust_n`` and the yaw share's ``yaw_share_alpha``."""
+        if abs(dt_s - self._dt_s) > 1e-12:
+            self._retune(dt_s)
+        m1, m2, m3, m4 = self._speed
+        tr = 0.0
+        k = self._yaw_k
+        if k > 0.0:
+            f = _YAW_SPEED_FLOOR
+            tr = k * (1.0 / (m1 if m1 > f else f) + 1.0 / (m2 if m2 > f else f) + 1.0 / (m3 if m3 > f else f)
+                      + 1.0 / (m4 if m4 > f else f))
+        if tr < self._yaw_tau_min_s:
+            tr = self._yaw_tau_min_s
+        yaw_alpha = 1.0 - math.exp(-dt_s / tr) if tr > 0.0 else 1.0
+        # Only a one-step (deadbeat) lead lands exactly where the allocator plans;
+        # a partial lead or none gets the static limits.
+        if not (self._deadbeat and lead):
+            lo, hi = self._static_bounds
+            return lo, hi, yaw_alpha
+        t = self._thrust_max_n
+        a = self._alpha
+        b = 1.0 - a
+        m1, m2, m3, m4 = m1 * b, m2 * b, m3 * b, m4 * b
+        lo = (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))
+        m1, m2, m3, m4 = m1 + a, m2 + a, m3 + a, m4 + a
+        return lo, (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4)), yaw_alpha
+
     def yaw_share_alpha(self, dt_s: float) -> float:
         """Per-step factor of the low-pass the allocator's yaw share goes through (1 = none).
 
@@ -129,39 +154,16 @@ class MotorModel:
         least tau_m when the command is led (the yaw share is never led); none for
         instant rotors, which have no spin-up reaction in this model either.
         """
-        if abs(dt_s - self._dt_s) > 1e-12:
-            self._retune(dt_s)
-        tr = 0.0
-        k = self._yaw_k
-        if k > 0.0:
-            f = _YAW_SPEED_FLOOR
-            m1, m2, m3, m4 = self._speed
-            tr = k * (1.0 / (m1 if m1 > f else f) + 1.0 / (m2 if m2 > f else f) + 1.0 / (m3 if m3 > f else f)
-                      + 1.0 / (m4 if m4 > f else f))
-        if tr < self._yaw_tau_min_s:
-            tr = self._yaw_tau_min_s
-        return 1.0 - math.exp(-dt_s / tr) if tr > 0.0 else 1.0
+        return self.plan(dt_s)[2]
 
     def reachable_thrust_n(self, dt_s: float, lead: bool = True) -> tuple[Quad, Quad]:
         """Per-rotor thrust range the rotors can reach by the end of the next interval.
 
         With lead compensation the allocator plans within it, so torque is
         prioritised over collective against the lag too, not only the limits.
-        Retunes for a new dt, so ``led_lag_alpha`` is current after this call.
         """
-        if abs(dt_s - self._dt_s) > 1e-12:
-            self._retune(dt_s)
-        # A partial lead or none gets the static limits.
-        if not (self._deadbeat and lead):
-            return self._static_bounds
-        t = self._thrust_max_n
-        a = self._alpha
-        b = 1.0 - a
-        m1, m2, m3, m4 = self._speed
-        m1, m2, m3, m4 = m1 * b, m2 * b, m3 * b, m4 * b
-        lo = (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))
-        m1, m2, m3, m4 = m1 + a, m2 + a, m3 + a, m4 + a
-        return lo, (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))
+        lo, hi, _ = self.plan(dt_s, lead)
+        return lo, hi
 
     def command(self, target_frac: Quad, dt_s: float, lead: bool = True) -> tuple[Quad, Quad, float]:
         """Motor command to send, and over the interval the rotors act next: their mean
@@ -199,14 +201,3 @@ class MotorModel:
             self._queue.append((thrusts, react))
             thrusts, react = self._queue.popleft()
         return (u1, u2, u3, u4), thrusts, react
-
-
-def torque_from_thrusts(thrusts: Quad, positions: tuple[Vec3, Vec3, Vec3, Vec3], yaw_signs: Quad,
-                        torque_coef_m: float) -> Vec3:
-    """Body torque of four rotor thrusts: r_i x (-T_i e3) and the drag torques (unrolled)."""
-    t1, t2, t3, t4 = thrusts
-    p1, p2, p3, p4 = positions
-    s1, s2, s3, s4 = yaw_signs
-    return (-(p1[1] * t1 + p2[1] * t2 + p3[1] * t3 + p4[1] * t4),
-            p1[0] * t1 + p2[0] * t2 + p3[0] * t3 + p4[0] * t4,
-            torque_coef_m * (s1 * t1 + s2 * t2 + s3 * t3 + s4 * t4))

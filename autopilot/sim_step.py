@@ -121,11 +121,10 @@ class SimStepper:
             self.latency_ns.append(time.perf_counter_ns() - t0_ns)
         self.steps += 1
         ref = c.core.reference
-        est = out.estimate
         phase = float(c.flip_phase) if c.flip_phase is not None else -1.0
         self.flight_log.append((hs.time_usec * 1e-6, float(c.mode.custom_mode), float(armed), phase,
-                                *hs.gyro, *ref.rate_d_rad_s, *est.q, *ref.q_d, *out.zeta_hat_nm,
-                                *out.torque_cmd_nm, *out.allocation.torque_nm, *motors, est.z_m, est.vz_m_s,
+                                *hs.gyro, *ref.rate_d_rad_s, *out.q_est, *ref.q_d, *out.zeta_hat_nm,
+                                *out.torque_cmd_nm, *out.allocation.torque_nm, *motors, out.z_m, out.vz_m_s,
                                 out.allocation.thrust_n))
 
     def motors_off(self) -> None:

@@ -134,12 +134,11 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
             applied = held
         ext = disturbance_torque_nm(dist, inertia, t + disturbance_phase_s)
         zeta = plant.total_disturbance_nm(vehicle, state, ext)
-        est = out.estimate
-        w_hat = eso.rate_hat if eso is not None else est.rate_rad_s
+        w_hat = eso.rate_hat if eso is not None else core.estimator.last_gyro_rad_s
         if record:
-            rows[k] = (t, *state.rate_rad_s, *out.rate_d_rad_s, *state.q, *out.q_d, *est.q,
+            rows[k] = (t, *state.rate_rad_s, *out.rate_d_rad_s, *state.q, *out.q_d, *out.q_est,
                        *zeta, *out.zeta_hat_nm, *w_hat, *out.torque_cmd_nm, *out.allocation.torque_nm,
-                       *out.motor_cmd, *state.pos_ned_m, *state.vel_ned_m_s, est.z_m, est.vz_m_s,
+                       *out.motor_cmd, *state.pos_ned_m, *state.vel_ned_m_s, out.z_m, out.vz_m_s,
                        out.allocation.thrust_n, float(phase))
         else:  # the order of sitl.metrics.METRIC_COLUMNS
             lean.append((t, *state.rate_rad_s, *out.rate_d_rad_s, *state.q, *out.q_d, state.pos_ned_m[2],

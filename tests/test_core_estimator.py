@@ -41,8 +41,8 @@ def test_exact_gyro_of_a_constant_rotation_integrates_exactly(q0, w):
 def test_level_accel_at_rest_keeps_a_level_estimate_level():
     est = Estimator()
     for _ in range(round(10.0 / DT_S)):
-        e = est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, 0.0, DT_S)
-    assert e.accel_trusted
+        est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, 0.0, DT_S)
+    assert est.accel_trusted
     assert tilt_rad(est.q) < ANGLE_TOL_RAD
 
 
@@ -76,8 +76,8 @@ def test_accel_correction_is_gated_off_when_its_magnitude_is_far_from_g(accel_g)
     wrong_way = q_from_euler(math.radians(30.0), 0.0, 0.0)  # points 30 deg away: would tilt the estimate
     a = tuple(accel_g * c for c in accel_at_rest(wrong_way))
     for _ in range(round(2.0 / DT_S)):
-        e = est.update((0.0, 0.0, 0.0), a, None, DT_S)
-        assert not e.accel_trusted
+        est.update((0.0, 0.0, 0.0), a, None, DT_S)
+        assert not est.accel_trusted
     assert est.q == QUAT_IDENTITY
 
 
@@ -85,8 +85,8 @@ def test_accel_correction_is_gated_off_at_high_body_rate():
     w = (0.0, 0.0, 2.0)  # above the 1 rad/s gate; the rotation is about the accel direction
     est = Estimator()
     est.reset_attitude(QUAT_IDENTITY)
-    e = est.update(w, accel_at_rest(q_from_euler(math.radians(30.0), 0.0, 0.0)), None, DT_S)
-    assert not e.accel_trusted
+    est.update(w, accel_at_rest(q_from_euler(math.radians(30.0), 0.0, 0.0)), None, DT_S)
+    assert not est.accel_trusted
     assert q_angle_rad(q_error(q_exp((0.0, 0.0, 2.0 * DT_S)), est.q)) < ANGLE_TOL_RAD
 
 
@@ -107,9 +107,9 @@ def test_accel_correction_fades_in_after_the_gate_reopens():
 def test_vertical_channel_tracks_the_barometer_at_rest():
     est = Estimator()
     for _ in range(round(5.0 / DT_S)):
-        e = est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, 12.0, DT_S)
-    assert e.z_m == pytest.approx(-12.0, abs=1e-6)  # NED: 12 m up is z = -12
-    assert e.vz_m_s == pytest.approx(0.0, abs=1e-6)
+        est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, 12.0, DT_S)
+    assert est.z_m == pytest.approx(-12.0, abs=1e-6)  # NED: 12 m up is z = -12
+    assert est.vz_m_s == pytest.approx(0.0, abs=1e-6)
 
 
 def test_vertical_channel_integrates_free_fall_between_baro_samples():
@@ -117,7 +117,7 @@ def test_vertical_channel_integrates_free_fall_between_baro_samples():
     est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, 50.0, DT_S)
     n = 250
     for _ in range(n):
-        e = est.update((0.0, 0.0, 0.0), FREE_FALL, None, DT_S)
+        est.update((0.0, 0.0, 0.0), FREE_FALL, None, DT_S)
     t = n * DT_S
-    assert e.vz_m_s == pytest.approx(G * t, rel=1e-9)
-    assert e.z_m == pytest.approx(-50.0 + 0.5 * G * t * t, rel=1e-9)
+    assert est.vz_m_s == pytest.approx(G * t, rel=1e-9)
+    assert est.z_m == pytest.approx(-50.0 + 0.5 * G * t * t, rel=1e-9)
