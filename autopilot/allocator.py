@@ -98,15 +98,15 @@ class Allocator:
         c_lo, c_hi = _span(l1 - r1, l2 - r2, l3 - r3, l4 - r4, h1 - r1, h2 - r2, h3 - r3, h4 - r4)
         if c_lo > c_hi:
             # No collective fits: the largest k < 1 with lo_i - k r_i <= hi_j - k r_j for all pairs.
+            # Pair (a, b), d = r_b - r_a: d > 0 meets at (hi_b - lo_a) / d, d < 0 at (hi_a - lo_b) / -d.
             k = 1.0
-            for ra, rb, la, ha, lb, hb in ((r1, r2, l1, h1, l2, h2), (r1, r3, l1, h1, l3, h3),
-                                           (r1, r4, l1, h1, l4, h4), (r2, r3, l2, h2, l3, h3),
-                                           (r2, r4, l2, h2, l4, h4), (r3, r4, l3, h3, l4, h4)):
-                d = rb - ra
+            for d, up, down in ((-2.0 * r1, h2 - l1, h1 - l2), (r3 - r1, h3 - l1, h1 - l3),
+                                (-r3 - r1, h4 - l1, h1 - l4), (r3 + r1, h3 - l2, h2 - l3),
+                                (r1 - r3, h4 - l2, h2 - l4), (-2.0 * r3, h4 - l3, h3 - l4)):
                 if d > 1e-12:
-                    kk = (hb - la) / d  # b's top meets a's bottom as the torque grows
+                    kk = up / d
                 elif d < -1e-12:
-                    kk = (ha - lb) / (ra - rb)
+                    kk = down / -d
                 else:
                     continue
                 if kk < k:

@@ -86,14 +86,15 @@ class Estimator:
             if norm(accel_m_s2) > 0.5 * g.gravity_m_s2:
                 self.q = self._tilt_from_accel(accel_m_s2)
             self._initialised = True
-        prev = self._prev_gyro if self._prev_gyro is not None else gyro_rad_s
-        self._prev_gyro = gyro_rad_s
         gx, gy, gz = gyro_rad_s
-        wx, wy, wz = 0.5 * (prev[0] + gx), 0.5 * (prev[1] + gy), 0.5 * (prev[2] + gz)
+        ox, oy, oz = self._prev_gyro if self._prev_gyro is not None else gyro_rad_s
+        self._prev_gyro = gyro_rad_s
+        wx, wy, wz = 0.5 * (ox + gx), 0.5 * (oy + gy), 0.5 * (oz + gz)
         ax, ay, az = accel_m_s2
         a_norm = math.sqrt(ax * ax + ay * ay + az * az)
         gate = g.rate_gate_rad_s
-        trusted = (abs(a_norm / g.gravity_m_s2 - 1.0) < g.accel_trust_band_g
+        band = g.accel_trust_band_g
+        trusted = (-band < a_norm / g.gravity_m_s2 - 1.0 < band
                    and gx * gx + gy * gy + gz * gz < gate * gate)
         self.accel_trusted = trusted
         # A thrust-only accelerometer cannot tell tilt from horizontal
@@ -112,7 +113,8 @@ class Estimator:
                 py = -2.0 * (qy * qz + qw * qx)
                 pz = -(1.0 - 2.0 * (qx * qx + qy * qy))
                 fade = g.accel_fade_in_s
-                k = g.accel_gain_1_s * (min(1.0, self._trusted_s / fade) if fade > 0 else 1.0)
+                ramp = self._trusted_s / fade if fade > 0.0 else 1.0
+                k = g.accel_gain_1_s * (ramp if ramp < 1.0 else 1.0)
                 wx, wy, wz = wx + k * (my * pz - mz * py), wy + k * (mz * px - mx * pz), wz + k * (mx * py - my * px)
         else:
             self._trusted_s = 0.0

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, ZERO3, is_finite3, q_integrate, q_normalize
+from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, ZERO3, q_integrate, q_normalize
 
 
 class ReferenceGenerator:
@@ -52,7 +52,8 @@ class ReferenceGenerator:
             rate_d_rad_s = ZERO3
             rx = ry = rz = 0.0
         px, py, pz = self.rate_d_rad_s
-        if rate_d_dot_rad_s2 is None or not is_finite3(rate_d_dot_rad_s2):
+        if rate_d_dot_rad_s2 is None or not math.isfinite(
+                rate_d_dot_rad_s2[0] + rate_d_dot_rad_s2[1] + rate_d_dot_rad_s2[2]):
             inv = 1.0 / dt_s
             rate_d_dot_rad_s2 = ((rx - px) * inv, (ry - py) * inv, (rz - pz) * inv)
         self.q_d = q_integrate(self.q_d, (0.5 * (px + rx), 0.5 * (py + ry), 0.5 * (pz + rz)), dt_s)
