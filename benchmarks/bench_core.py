@@ -113,7 +113,7 @@ def run(quick: bool = False) -> list[Row]:
     loop = bench_closed_loop(2 if quick else 6)
     return [
         Row("pymavlink pack HIL_ACTUATOR_CONTROLS (floor)", pack_med, _pct(pack, 0.99), "us"),
-        Row("controller step (est+ref+ESO+law+alloc)", statistics.median(ctrl), _pct(ctrl, 0.99), "us",
+        Row("controller step (est+ref+ESO+law+alloc+motors)", statistics.median(ctrl), _pct(ctrl, 0.99), "us",
             "<= 15 us median", f"x {statistics.median(ctrl) / pack_med:.1f} pack"),
         Row("plant step (RK4, 4 sub-steps)", statistics.median(pl), _pct(pl, 0.99), "us", "",
             f"x {statistics.median(pl) / pack_med:.1f} pack"),

@@ -1,0 +1,74 @@
+"""Machine instructions per FlightCore.step, counted by valgrind's callgrind: a load-independent cost.
+
+Timing on this shared 2-core VM moves by 10-20 % with whatever else runs;
+the instruction count of the same work does not (about +-1 % run to run).
+It replays the steps of ``bench_core.bench_controller`` (a double flip
+through the core) in a child process twice, with ``--steps`` more steps the
+second time, and divides the difference. Needs valgrind on PATH; not part of
+``make bench``. ``python -m benchmarks.instructions [--steps N]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+WARMUP = 2000  # steps replayed in both runs: imports, recording and specialisation cancel out
+
+CHILD = """
+import copy, sys
+sys.path.insert(0, {repo!r})
+import benchmarks.bench_core as bench
+from autopilot.core import FlightCore
+n = int(sys.argv[1])
+calls, first = [], []
+step = FlightCore.step
+def recording(self, imu, sp, dt):
+    if not first:
+        first.append(copy.deepcopy(self))
+    calls.append((imu, copy.copy(sp), dt))
+    return step(self, imu, sp, dt)
+FlightCore.step = recording
+bench.bench_controller({total})
+FlightCore.step = step
+core = first[0]
+for imu, sp, dt in calls[:n]:
+    core.step(imu, sp, dt)
+"""
+
+
+def _instructions(script: str, n: int) -> int:
+    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    r = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
+                        script, str(n)], capture_output=True, text=True, env=env, check=True)
+    m = re.search(r"Collected\s*:\s*(\d+)", r.stderr)
+    if m is None:
+        raise RuntimeError(f"no callgrind summary in: {r.stderr[-500:]}")
+    return int(m.group(1))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.instructions", description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=10000, help="steps counted (default 10000)")
+    args = ap.parse_args(argv)
+    if not 100 <= args.steps <= 100_000:
+        ap.error("--steps must be in [100, 100000]")
+    if shutil.which("valgrind") is None:
+        print("valgrind not found on PATH: install it to count instructions", file=sys.stderr)
+        return 2
+    script = CHILD.format(repo=str(REPO), total=WARMUP + args.steps)
+    base = _instructions(script, WARMUP)
+    more = _instructions(script, WARMUP + args.steps)
+    print(f"FlightCore.step: {(more - base) / args.steps:,.0f} instructions per step "
+          f"(callgrind, {args.steps} steps of the bench's double flip)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
