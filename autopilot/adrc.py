@@ -56,8 +56,8 @@ def adrc_torque(
 
     Written out (error quaternion, both R(q~)^T rotations, the saturations):
     this runs every control step and each helper call costs as much as its
-    arithmetic. frames.q_error / q_rotate_inv and ``sat`` give the same numbers
-    (tests/test_core_bounds.py checks it).
+    arithmetic. tests/test_core_bounds.py checks it against the same law
+    composed from frames.q_error, q_rotate_inv, cross and ``sat``.
     """
     # q~ = q_d^-1 (x) q (eq 5)
     aw, ax, ay, az = q_d[0], -q_d[1], -q_d[2], -q_d[3]

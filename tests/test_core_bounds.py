@@ -13,7 +13,7 @@ from autopilot.adrc import AdrcGains, adrc_torque, sat
 from autopilot.allocator import Allocator
 from autopilot.controller_config import AdrcConfig, ControllerConfig, build_core
 from autopilot.core import ImuInput, RefKind, Setpoint, ThrustKind
-from autopilot.frames import QUAT_IDENTITY, q_from_axis_angle, q_mul
+from autopilot.frames import QUAT_IDENTITY, cross, q_error, q_from_axis_angle, q_mul, q_rotate_inv, sub
 from autopilot.rate_control import PidGains, PidRateController, RateInput
 from autopilot.vehicle import Vehicle
 from core_helpers import ANY_FINITE, ANY_FINITE3, BAD, HEAVY_PROPERTY, PROPERTY, unit_quats, vec3
@@ -70,6 +70,32 @@ def test_adrc_torque_is_finite_and_bounded_when_any_input_is_non_finite(data, q,
     w_d, w_d_dot, zeta = tuple(flat[11:14]), tuple(flat[14:17]), tuple(flat[17:20])
     tau = adrc_torque(q, w, q_d, w_d, w_d_dot, zeta, INERTIA, TORQUE_MAX_NM, AdrcGains())
     assert within(tau, TORQUE_MAX_NM)
+
+
+def law_from_helpers(q, w, q_d, w_d, w_d_dot, zeta, j, tmax, gains):
+    """Eqs 10-11 as paper-notes reads them, from the frame helpers: the reference for the written-out law."""
+    qe = q_error(q_d, q)
+    w_r = q_rotate_inv(qe, w_d)
+    w_err = sub(w, w_r)
+    rho = gains.rho_1_s if qe[0] >= 0.0 else -gains.rho_1_s
+    ff = sub(q_rotate_inv(qe, w_d_dot), cross(w_err, w_r))
+    out = []
+    for i in range(3):
+        s = sat(gains.lambda_1_s * (w_err[i] + rho * qe[i + 1]), gains.sat_n_rad_s2)
+        out.append(sat(-j[i] * s - zeta[i] + j[i] * ff[i], tmax[i]))
+    return tuple(out)
+
+
+@PROPERTY
+@given(unit_quats, vec3(-50.0, 50.0), unit_quats, vec3(-50.0, 50.0), vec3(-500.0, 500.0), vec3(-5.0, 5.0),
+       INERTIAS, TORQUE_MAX, GAINS)
+def test_the_written_out_law_is_the_law_composed_from_the_frame_helpers(q, w, q_d, w_d, w_d_dot, zeta, j, tmax,
+                                                                        gains):
+    got = adrc_torque(q, w, q_d, w_d, w_d_dot, zeta, j, tmax, gains)
+    want = law_from_helpers(q, w, q_d, w_d, w_d_dot, zeta, j, tmax, gains)
+    # Same law, different rounding order: agree to round-off of the largest term.
+    scale = [abs(j[i]) * (gains.sat_n_rad_s2 + 2e3 + 2.5e3) + 5.0 for i in range(3)]
+    assert all(abs(g - e) <= 1e-12 * s for g, e, s in zip(got, want, scale))
 
 
 def rate_inputs(values: st.SearchStrategy[float]) -> st.SearchStrategy[RateInput]:
