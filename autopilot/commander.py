@@ -1,10 +1,13 @@
-"""The vehicle's state machine: arming, modes, the onboard flip, failsafes; owns the flight core.
+"""The vehicle's state machine: arming, modes, failsafes and the setpoint each mode flies; owns the flight core.
 
 Pure: every input arrives as a call with the times it needs (sensor time
 from HIL_SENSOR.time_usec for control and IMU timers, wall time for link
 timers so `--speed 0` runs do not trip them), every output is a return
 value or an event in ``events``. The daemon glue only translates MAVLink to
-these calls and back.
+these calls and back. The flip's supervision (autopilot/flip_supervisor.py),
+the link timers (autopilot/link_watch.py) and landed detection
+(autopilot/touchdown.py) live in their own modules; this one decides what
+their findings do.
 """
 
 from __future__ import annotations
@@ -17,18 +20,18 @@ from autopilot import modes
 from autopilot.commander_config import CommanderConfig
 from autopilot.commander_types import ACCEPTED, CmdResult, Event, LandedState, Result, Severity
 from autopilot.core import CoreOutput, FlightCore, ImuInput, Setpoint
-from autopilot.flip import FlipPhase, FlipSpec
-from autopilot.frames import norm, q_from_euler, q_to_euler, tilt_rad
-from autopilot.maneuver import FlipRefused, FlipRunner, check_flip_start
+from autopilot.flip import FlipPhase
+from autopilot.flip_supervisor import FlipSupervisor, flip_spec
+from autopilot.frames import q_from_euler, q_to_euler, tilt_rad
+from autopilot.link_watch import LinkWatch
 from autopilot.modes import OffboardSetpoint, Sticks
 from autopilot.px4_modes import FlightMode
+from autopilot.touchdown import Landing, TouchdownDetector
 
 log = logging.getLogger(__name__)
 __all__ = ["ACCEPTED", "CmdResult", "Commander", "Event", "LandedState", "Result", "Severity"]
 
 
-FLIP_QUEUE_HOLD_S = 1.0  # settled hover before a queued flip starts (sensor time)
-LAND_AFTER_FLIP_S = 2.0  # hover after a flip before landing, when asked to land
 AIRMODE_OFF_ALT_M = 0.5  # landing: below this the collective is never raised for torque
 
 
@@ -45,24 +48,15 @@ class Commander:
     def __post_init__(self) -> None:
         self._sp = Setpoint()
         self._last_sensor_t: float | None = None
-        self._last_imu_wall: float | None = None
+        self._links = LinkWatch()
         self._home_z = 0.0
         self._z_hold = 0.0
         self._yaw_sp = 0.0
         self._offboard: OffboardSetpoint | None = None
-        self._offboard_times: list[float] = []
         self._sticks = Sticks()
-        self._sticks_wall: float | None = None
-        self._gcs_wall: float | None = None
-        self._flip: FlipRunner | None = None
-        self._flip_phase: FlipPhase | None = None
-        self._flip_settle_s = 0.0
-        self._flip_queued: tuple[FlipSpec, bool] | None = None
-        self._flip_wait_s = 0.0
-        self._land_after_flip = False
-        self._land_at_s: float | None = None
+        self._flips = FlipSupervisor(self._event)
+        self._touchdown = TouchdownDetector()
         self._armed_s = 0.0
-        self._landed_s = 0.0
         self._mode_t_s = 0.0
         self._takeoff_z = 0.0
         self._takeoff_from_param = False  # _takeoff_z from MIS_TAKEOFF_ALT: refresh it at the next step
@@ -89,11 +83,11 @@ class Commander:
 
     @property
     def flip_active(self) -> bool:
-        return self._flip is not None
+        return self._flips.active
 
     @property
     def flip_phase(self) -> FlipPhase | None:
-        return self._flip_phase
+        return self._flips.phase
 
     @property
     def landed_state(self) -> LandedState:
@@ -106,21 +100,15 @@ class Commander:
         return LandedState.IN_AIR
 
     def imu_fresh(self, wall_t: float) -> bool:
-        return self._last_imu_wall is not None and wall_t - self._last_imu_wall <= self.cfg.arm_imu_age_s
+        return self._links.imu_fresh(wall_t, self.cfg.arm_imu_age_s)
 
     def offboard_stream_ok(self, wall_t: float) -> bool:
-        """PX4's check (OffboardChecks): the last setpoint arrived within COM_OF_LOSS_T. MAVSDK sends one
-        setpoint, then asks for OFFBOARD while it streams the rest at 20 Hz: that must be accepted."""
-        recent = [t for t in self._offboard_times if wall_t - t <= 1.0]
-        self._offboard_times = recent
-        return bool(recent) and wall_t - recent[-1] <= self.cfg.offboard_loss_s
+        return self._links.offboard_stream_ok(wall_t, self.cfg.offboard_loss_s)
 
     def _enter(self, mode: FlightMode, why: str = "") -> None:
-        if self._flip is not None:
-            self._end_flip("FLIP: aborted by mode change", Severity.WARNING)
+        self._flips.on_mode_change()
         prev, self.mode = self.mode, mode
         self._mode_t_s = 0.0
-        self._land_at_s = None
         self.core.reanchor()
         self._z_hold = self.core.estimator.z_m
         self._yaw_sp = q_to_euler(self.core.estimator.q)[2]
@@ -130,11 +118,6 @@ class Commander:
             self._takeoff_from_param = True
         if prev != mode:
             self._event(Severity.INFO, f"Mode {mode.px4_name}{' (' + why + ')' if why else ''}")
-
-    def _end_flip(self, text: str, severity: Severity = Severity.INFO) -> None:
-        self._flip = None
-        self._flip_phase = None
-        self._event(severity, text)
 
     # ----- commands ----------------------------------------------------------------
     def arming_refusal(self, wall_t: float) -> str:
@@ -165,7 +148,7 @@ class Commander:
         self.core.reset_motors((0.0, 0.0, 0.0, 0.0))
         self._z_hold = self._home_z
         self._yaw_sp = q_to_euler(self.core.estimator.q)[2]
-        self._landed_s = 0.0
+        self._touchdown.reset()
         self._armed_s = 0.0
         self._event(Severity.INFO, "Armed")
         return ACCEPTED
@@ -176,9 +159,7 @@ class Commander:
         if not self.landed and not force:
             return CmdResult(Result.DENIED, "Disarming denied: in air (force with 21196)")
         self.armed = False
-        if self._flip is not None:
-            self._end_flip("FLIP: aborted by disarm", Severity.WARNING)
-        self._flip_queued = None
+        self._flips.on_disarm()
         self._event(Severity.INFO if not reason else Severity.CRITICAL, f"Disarmed{': ' + reason if reason else ''}")
         return ACCEPTED
 
@@ -221,93 +202,49 @@ class Commander:
             return CmdResult(Result.DENIED, "Flip denied: disarmed")
         if self.failsafe:
             return CmdResult(Result.DENIED, f"Flip denied: failsafe ({self.failsafe})")
-        if self._flip is not None or self._flip_queued is not None:
+        if self._flips.busy:
             return CmdResult(Result.TEMPORARILY_REJECTED, "Flip denied: a flip is running")
         try:
-            spec = FlipSpec(axis=axis, turns=turns, rate_max_rad_s=rate_max_rad_s or self.cfg.flip_rate_max_rad_s,
-                            ramp_up_s=ramp_s or self.cfg.flip_ramp_s, ramp_down_s=ramp_s or self.cfg.flip_ramp_s,
-                            elevation_s=self.cfg.flip_elevation_s, hover_s=0.4,
-                            thrust_elevation=self.cfg.flip_thrust_elevation, thrust_flip=self.cfg.flip_thrust_frac)
+            spec = flip_spec(self.cfg, axis, turns, rate_max_rad_s, ramp_s)
         except ValueError as exc:
             return CmdResult(Result.DENIED, f"Flip denied: {exc}")
         if self.mode == FlightMode.TAKEOFF:
             if self._takeoff_z > self._home_z - self.cfg.flip_min_alt_m:
                 return CmdResult(Result.DENIED, "Flip denied: takeoff altitude below FLIP_MIN_ALT")
-            self._flip_queued = (spec, land_after)
-            self._event(Severity.INFO, "FLIP: queued until takeoff completes")
+            self._flips.queue(spec, land_after)
             return ACCEPTED
         if self.landed or self.mode == FlightMode.LAND:
             return CmdResult(Result.DENIED, "Flip denied: not in stable flight")
-        try:
-            check_flip_start(self.core.estimator.q, self.altitude_m, self.cfg.flip_min_alt_m,
-                             self.cfg.flip_max_tilt_rad)
-        except FlipRefused as exc:
-            return CmdResult(Result.DENIED, f"Flip denied: {exc}")
-        self._start_flip(spec, land_after)
-        return ACCEPTED
-
-    def _start_flip(self, spec: FlipSpec, land_after: bool) -> None:
-        self._flip = FlipRunner(spec, self.core.estimator.z_m, self.core.estimator.q, self.cfg.weight_n)
-        self._flip_phase = None
-        self._flip_settle_s = 0.0
-        self._land_after_flip = land_after
-        self._event(Severity.INFO, f"FLIP: start {spec.turns:+g} turn(s) axis {'rpy'[spec.axis]}")
-
-    def _start_queued_flip(self, dt: float) -> None:
-        """A queued flip starts after FLIP_QUEUE_HOLD_S of settled hover in LOITER."""
-        if self._flip_queued is None:
-            return
-        if self.mode != FlightMode.LOITER:
-            if self.mode != FlightMode.TAKEOFF:
-                self._flip_queued = None
-                self._event(Severity.WARNING, "FLIP: queued flip dropped (mode change)")
-            return
-        est = self.core.estimator
-        steady = (tilt_rad(est.q) < self.cfg.flip_max_tilt_rad and abs(est.vz_m_s) < 0.2
-                  and abs(est.z_m - self._z_hold) < 0.3)
-        self._flip_wait_s = self._flip_wait_s + dt if steady else 0.0
-        if self._flip_wait_s >= FLIP_QUEUE_HOLD_S:
-            spec, land_after = self._flip_queued
-            self._flip_queued = None
-            self._flip_wait_s = 0.0
-            try:
-                check_flip_start(est.q, self.altitude_m, self.cfg.flip_min_alt_m, self.cfg.flip_max_tilt_rad)
-            except FlipRefused as exc:
-                self._event(Severity.WARNING, f"FLIP: queued flip refused: {exc}")
-                return
-            self._start_flip(spec, land_after)
+        return self._flips.start_now(spec, land_after, self.core.estimator, self.altitude_m, self.cfg)
 
     # ----- streams -----------------------------------------------------------------
     def on_offboard_setpoint(self, osp: OffboardSetpoint, wall_t: float) -> None:
         self._offboard = osp
-        self._offboard_times.append(wall_t)
-        if len(self._offboard_times) > 200:
-            del self._offboard_times[:100]
+        self._links.on_offboard(wall_t)
 
     def on_sticks(self, sticks: Sticks, wall_t: float) -> None:
         self._sticks = sticks
-        self._sticks_wall = wall_t
+        self._links.on_sticks(wall_t)
 
     def on_gcs_heartbeat(self, wall_t: float) -> None:
-        self._gcs_wall = wall_t
+        self._links.on_gcs(wall_t)
 
     # ----- periodic ----------------------------------------------------------------
     def check_links(self, wall_t: float) -> None:
         """Wall-clock watchdogs: call often (telemetry tick); IMU silence, GCS loss, offboard loss."""
-        cfg = self.cfg
-        if self.armed and self._last_imu_wall is not None and wall_t - self._last_imu_wall > cfg.sim_loss_s:
+        cfg, links = self.cfg, self._links
+        if self.armed and links.imu_lost(wall_t, cfg.sim_loss_s):
             self.failsafe = "IMU lost"
             self.disarm(force=True, reason="IMU lost, motors off")
-        if (self.armed and cfg.dll_act != 0 and self._gcs_wall is not None
-                and wall_t - self._gcs_wall > cfg.dl_loss_s and not self.failsafe):
+        if self.armed and cfg.dll_act != 0 and links.gcs_lost(wall_t, cfg.dl_loss_s) and not self.failsafe:
             self.failsafe = "GCS link lost"
             self._event(Severity.CRITICAL, "Failsafe: GCS link lost")
             self._enter(FlightMode.LOITER if cfg.dll_act == 1 else FlightMode.LAND, "failsafe")
         if self.armed and self.mode == FlightMode.OFFBOARD:
             self._check_offboard(wall_t)
         manual = self.mode in (FlightMode.STABILIZED, FlightMode.ACRO)
-        sticks_lost = self._sticks_wall is None or wall_t - self._sticks_wall > cfg.sticks_loss_s
-        if self.armed and manual and sticks_lost and not self.landed and self._flip is None:
+        sticks_lost = links.sticks_lost(wall_t, cfg.sticks_loss_s)
+        if self.armed and manual and sticks_lost and not self.landed and not self._flips.active:
             self.failsafe = "manual control lost"
             self._event(Severity.CRITICAL, "Failsafe: manual control lost")
             self._enter(FlightMode.LAND, "failsafe")
@@ -318,8 +255,7 @@ class Commander:
 
     def _check_offboard(self, wall_t: float) -> None:
         cfg = self.cfg
-        last = self._offboard_times[-1] if self._offboard_times else -math.inf
-        if wall_t - last <= cfg.offboard_loss_s:
+        if not self._links.offboard_lost(wall_t, cfg.offboard_loss_s):
             return
         self.failsafe = "offboard lost"
         self._event(Severity.CRITICAL, "Failsafe: offboard setpoints lost")
@@ -350,16 +286,15 @@ class Commander:
                 # from step to step, so gains that depend on dt are not recomputed.
                 dt = min(max(round(gap * 1e6) * 1e-6, cfg.dt_min_s), cfg.dt_max_s)
         self._last_sensor_t = sensor_t_s
-        self._last_imu_wall = wall_t_s
+        self._links.on_imu(wall_t_s)
         if not self.armed and self.failsafe in ("IMU stale", "IMU lost", "IMU time reset"):
             self.failsafe = ""  # samples flow again: a new arming may clear it
         if self.armed and self.mode == FlightMode.OFFBOARD:
             self._check_offboard(wall_t_s)  # per step: detection within one control period
         if self.armed:
-            self._start_queued_flip(dt)
+            self._flips.poll_queue(self.mode, self.core.estimator, self._z_hold, self._home_z, cfg, dt)
             self._armed_s += dt
-            if self._land_at_s is not None and self.mode == FlightMode.LOITER and self._mode_t_s >= self._land_at_s:
-                self._land_at_s = None
+            if self._flips.land_due(self.mode, self._mode_t_s):
                 self._enter(FlightMode.LAND, "after flip")
         if self._takeoff_from_param:
             self._takeoff_from_param = False
@@ -367,15 +302,14 @@ class Commander:
         sp = self._sp
         self._setpoint(sp, dt, wall_t_s)
         out = self.core.step(imu, sp, dt)
-        if self._flip is not None:
-            self._flip.advance(dt)
+        self._flips.advance(dt)
         self._update_landed(out, dt)
         self._mode_t_s += dt
         self.last_output = out
         return out
 
     def _sticks_now(self, wall_t: float) -> Sticks:
-        if self._sticks_wall is None or wall_t - self._sticks_wall > self.cfg.sticks_loss_s:
+        if self._links.sticks_lost(wall_t, self.cfg.sticks_loss_s):
             return Sticks(throttle=0.0 if self.mode in (FlightMode.STABILIZED, FlightMode.ACRO) else 0.5)
         return self._sticks
 
@@ -390,21 +324,12 @@ class Commander:
         sp.motors_on = True
         sp.airmode = not self.landed and not (self.mode == FlightMode.LAND and self.altitude_m < AIRMODE_OFF_ALT_M)
         level = modes.level_quat(est.q)
-        if self._flip is not None:
-            phase = self._flip.setpoint(sp)
-            if phase != self._flip_phase:
-                self._flip_phase = phase
-                self._event(Severity.INFO, f"FLIP: {phase.name}")
-            if phase == FlipPhase.DONE:
-                settled = tilt_rad(est.q) < math.radians(3.0) and norm(est.last_gyro_rad_s) < 0.5
-                self._flip_settle_s = self._flip_settle_s + dt if settled else 0.0
-                if self._flip_settle_s >= 0.3:
-                    z_hold = self._flip.z_hold_m
-                    land_after = self._land_after_flip
-                    self._end_flip("FLIP: complete, level")
-                    self._enter(FlightMode.LOITER)
-                    self._z_hold = z_hold
-                    self._land_at_s = self._mode_t_s + LAND_AFTER_FLIP_S if land_after else None
+        if self._flips.active:
+            done = self._flips.setpoint(sp, est, dt)
+            if done is not None:
+                self._enter(FlightMode.LOITER)
+                self._z_hold = done.z_hold_m
+                self._flips.land_later(done, self._mode_t_s)
             return
         mode = self.mode
         sticks = self._sticks_now(wall_t)
@@ -449,21 +374,13 @@ class Commander:
             modes.altitude_hold(sp, level, self._z_hold)
 
     def _update_landed(self, out: CoreOutput, dt: float) -> None:
-        est = self.core.estimator
-        alt = self.altitude_m
-        if self.landed:
-            if self.armed and (alt > 0.3 or est.vz_m_s < -0.5):
-                self.landed = False
-            return
-        low_thrust = out.allocation.thrust_n < 0.6 * self.cfg.weight_n
-        descending = self.mode == FlightMode.LAND or low_thrust
-        if self.armed and alt < 0.2 and abs(est.vz_m_s) < 0.3 and descending:
-            self._landed_s += dt
-        else:
-            self._landed_s = 0.0
-        if not self.armed and alt < 0.3:
+        change = self._touchdown.update(self.landed, self.armed, self.mode == FlightMode.LAND, self.altitude_m,
+                                        self.core.estimator.vz_m_s, out.allocation.thrust_n, self.cfg.weight_n, dt)
+        if change is Landing.LIFTOFF:
+            self.landed = False
+        elif change is Landing.AT_REST:
             self.landed = True
-        if self._landed_s >= 0.5:
+        elif change is Landing.TOUCHDOWN:
             self.landed = True
             self._event(Severity.INFO, "Landed")
             if self.mode == FlightMode.LAND:
