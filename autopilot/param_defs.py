@@ -13,7 +13,7 @@ config/controller.yaml (see autopilot/controller_config.py for how they were cho
 
 from __future__ import annotations
 
-from autopilot.params import ParamDef
+from autopilot.param_types import ParamDef
 
 
 def _f(name: str, default: float, lo: float, hi: float, unit: str, description: str) -> ParamDef:

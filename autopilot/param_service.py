@@ -22,7 +22,8 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.params import NAME_MAX_LEN, ParamRegistry
+from autopilot.param_types import NAME_MAX_LEN
+from autopilot.params import ParamRegistry
 
 log = logging.getLogger(__name__)
 

@@ -19,7 +19,8 @@ from autopilot.param_service import (
     encode_int32_bytewise,
     normalize_param_id,
 )
-from autopilot.params import INT_ABS_MAX, ParamDef, ParamRegistry, to_float32
+from autopilot.param_types import INT_ABS_MAX, ParamDef, to_float32
+from autopilot.params import ParamRegistry
 
 OUR_SYSTEM, OUR_COMPONENT = 1, 1
 GCS = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
