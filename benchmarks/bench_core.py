@@ -13,7 +13,7 @@ from autopilot.core import ImuInput, RefKind, Setpoint, ThrustKind
 from autopilot.flip import FlipSpec
 from autopilot.maneuver import FlipRunner
 from autopilot.vehicle import load_vehicle
-from sitl import plant
+from sitl import plant, rotors
 from sitl.offline import make_core, run_offline
 from sitl.scenario import load_scenario
 
@@ -82,7 +82,7 @@ def bench_controller(n: int) -> list[float]:
 def bench_plant(n: int) -> list[float]:
     v = load_vehicle(REPO / "config" / "vehicle.yaml")
     s = plant.hover_state(v, 10.0)
-    u = plant.hover_command(v)
+    u = rotors.hover_command(v)
     cmd = (u, u * 1.01, u, u * 0.99)
     out = []
     pc = time.perf_counter_ns

@@ -22,7 +22,8 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink_fast import HilActuatorControls, decode_hil_actuator_controls, encode_hil_sensor
-from sitl.plant import PlantState
+from sitl.plant_model import PlantState
+from sitl.rotors import clip01  # the plant's policy: NaN and +inf are corrupt -> 0
 from sitl.sensors import ImuSample
 
 SYSID = 1
@@ -59,15 +60,6 @@ def _int(x: float, lo: int, hi: int) -> int:
     return max(lo, min(hi, int(round(x))))
 
 
-def _clip01(u: float) -> float:
-    # The plant's policy: NaN and +inf are corrupt -> 0 (NaN fails every comparison).
-    if u >= 1.0:
-        return 1.0 if u != _INF else 0.0
-    if u > 0.0:
-        return u
-    return 0.0
-
-
 def motors_from(act: HilActuatorControls) -> tuple[Motors, bool, bool]:
     """(motor commands in [0, 1], armed, any non-finite) from ``controls[0..3]`` and ``mode``.
 
@@ -79,7 +71,7 @@ def motors_from(act: HilActuatorControls) -> tuple[Motors, bool, bool]:
     bad = not (-_INF < c0 < _INF and -_INF < c1 < _INF and -_INF < c2 < _INF and -_INF < c3 < _INF)
     if not act.mode & MODE_FLAG_SAFETY_ARMED:
         return MOTORS_OFF, False, bad
-    return (_clip01(c0), _clip01(c1), _clip01(c2), _clip01(c3)), True, bad
+    return (clip01(c0), clip01(c1), clip01(c2), clip01(c3)), True, bad
 
 
 @dataclass(frozen=True, slots=True)

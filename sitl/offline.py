@@ -36,7 +36,7 @@ from autopilot.core import FlightCore, ImuInput, RefKind, Setpoint, ThrustKind
 from autopilot.flip import FlipPhase
 from autopilot.frames import q_from_euler, q_to_euler
 from autopilot.maneuver import FlipRunner
-from sitl import plant
+from sitl import plant, rotors
 from sitl.disturbance import torque_nm as disturbance_torque_nm
 from sitl.lossy_link import SimLinkCounts, SimTimeLink
 from sitl.metrics import METRIC_COLUMNS, Metrics, compute_metrics
@@ -87,7 +87,7 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
     runner: FlipRunner | None = None
     flip_spec = man.flip_spec() if man.kind == "flip" else None
     pending: deque[tuple[float, float, float, float]] = deque()
-    hover_u = plant.hover_command(vehicle) if sf.start.airborne else 0.0
+    hover_u = rotors.hover_command(vehicle) if sf.start.airborne else 0.0
     applied = (hover_u, hover_u, hover_u, hover_u)
     for _ in range(sf.delay_steps):
         pending.append(applied)

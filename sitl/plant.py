@@ -21,6 +21,10 @@ is linear with a held input, so it is solved exactly (exponential) at the RK4
 stage times instead of being approximated; the rigid body sees the exact
 rotor speeds and accelerations at each stage.
 
+The state and per-vehicle constants are sitl/plant_model.py, the rotors'
+lag, thrust and torques sitl/rotors.py; this module integrates them and owns
+ground contact.
+
 Ground contact (deliberately simple): the ground plane is z = 0. A sub-step
 that ends at z >= 0 is clamped to z = 0 with no downward velocity and marks
 the vehicle on the ground. While on the ground and the upward component of
@@ -36,119 +40,19 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
 
 from autopilot.frames import QUAT_IDENTITY, Quat, Vec3, q_rotate_inv
 from autopilot.vehicle import Vehicle
+from sitl.plant_model import PlantModel, PlantState, model_for
+from sitl.rotors import clip01, forcing, hover_rotor_speed_rad_s, lag_factors
 
 log = logging.getLogger(__name__)
 
-Vec4 = tuple[float, float, float, float]
 _INF = math.inf
-_GE_CAP = 1.5  # ground-effect thrust gain never exceeds this (model breaks down very close)
-
-
-@dataclass(frozen=True, slots=True)
-class PlantState:
-    """Full plant state at time ``t_s``."""
-
-    t_s: float
-    pos_ned_m: Vec3
-    vel_ned_m_s: Vec3
-    q: Quat  # body -> NED
-    rate_rad_s: Vec3  # body FRD
-    rotor_speed_rad_s: Vec4  # PX4 quad-X order, >= 0
-    on_ground: bool
-    # Mean acceleration the ground reaction imposed over the last step (NED, m/s^2): a
-    # touchdown stops the vehicle within a step, and an accelerometer feels that jolt;
-    # without it the estimator integrates the descent on through the landing.
-    contact_accel_ned_m_s2: Vec3 = (0.0, 0.0, 0.0)
-
-
-class PlantModel:
-    """Per-vehicle constants precomputed once so the RK4 loop only does arithmetic."""
-
-    __slots__ = ("vehicle", "inv_mass", "g", "jx", "jy", "jz", "inv_jx", "inv_jy", "inv_jz",
-                 "djx", "djy", "djz", "k_f", "k_m", "j_r", "tau_m", "omega_max", "drag_k",
-                 "ground_effect", "ge_r4", "ge_hmin", "rx", "ry", "s", "weight")
-
-    def __init__(self, vehicle: Vehicle) -> None:
-        self.vehicle = vehicle
-        self.inv_mass, self.g = 1.0 / vehicle.mass_kg, vehicle.gravity_m_s2
-        self.weight = vehicle.mass_kg * vehicle.gravity_m_s2
-        self.jx, self.jy, self.jz = (float(j) for j in vehicle.inertia_kg_m2)
-        self.inv_jx, self.inv_jy, self.inv_jz = 1.0 / self.jx, 1.0 / self.jy, 1.0 / self.jz
-        # Gyroscopic coupling of a diagonal J: (w x J w) = (djx wy wz, djy wz wx, djz wx wy).
-        self.djx, self.djy, self.djz = self.jz - self.jy, self.jx - self.jz, self.jy - self.jx
-        self.k_f, self.k_m, self.j_r = vehicle.thrust_coef_n_s2, vehicle.torque_coef_m, vehicle.rotor_inertia_kg_m2
-        self.tau_m, self.omega_max = vehicle.motor_time_constant_s, vehicle.rotor_speed_max_rad_s
-        self.drag_k = vehicle.drag_coef_n_s2_m2 / vehicle.mass_kg
-        self.ground_effect = bool(vehicle.ground_effect)
-        self.ge_r4, self.ge_hmin = vehicle.rotor_radius_m / 4.0, vehicle.rotor_radius_m / 2.0
-        pos = vehicle.rotor_positions_m()
-        self.rx, self.ry = tuple(p[0] for p in pos), tuple(p[1] for p in pos)
-        self.s = vehicle.rotor_yaw_signs()
-
-    def ground_effect_gain(self, z_ned_m: float) -> float:
-        """Cheeseman-Bennett 1/(1-(R/4h)^2); h held at >= R/2 so the gain stays continuous."""
-        if not self.ground_effect:
-            return 1.0
-        h = -z_ned_m
-        if h < self.ge_hmin:
-            h = self.ge_hmin
-        r = self.ge_r4 / h
-        k = 1.0 / (1.0 - r * r)
-        return k if k < _GE_CAP else _GE_CAP
-
-
-_MODELS: dict[int, PlantModel] = {}
-
-
-def model_for(vehicle: Vehicle | PlantModel) -> PlantModel:
-    """The cached PlantModel of ``vehicle`` (identity-keyed: hashing a Vehicle costs µs)."""
-    if type(vehicle) is PlantModel:
-        return vehicle
-    m = _MODELS.get(id(vehicle))
-    if m is None or m.vehicle is not vehicle:
-        if len(_MODELS) > 64:  # bounded: tests build many vehicles
-            _MODELS.clear()
-        m = PlantModel(vehicle)  # type: ignore[arg-type]
-        _MODELS[id(vehicle)] = m  # the model holds the vehicle, so its id is not reused
-        log.debug("plant model built for vehicle %#x", id(vehicle))
-    return m
-
-
-def _clip01(u: float) -> float:
-    # NaN fails every comparison and lands on 0; +inf is a corrupt command, not "full".
-    if u >= 1.0:
-        return 1.0 if u != _INF else 0.0
-    if u > 0.0:
-        return u
-    return 0.0
 
 
 def _finite_or_zero(x: float) -> float:
     return x if -_INF < x < _INF else 0.0
-
-
-def _forcing(m: PlantModel, o1: float, o2: float, o3: float, o4: float,
-             d1: float, d2: float, d3: float, d4: float,
-             ex: float, ey: float, ez: float) -> tuple[float, ...]:
-    """(T, tx, ty, tz_drag, ox, oy, oz, hz) at rotor speeds o and accelerations d.
-
-    Thrust-proportional terms first (ground effect scales them later), then
-    external + rotor-acceleration reaction torques, then H_r about z.
-    """
-    kf, jr, rx, ry, s = m.k_f, m.j_r, m.rx, m.ry, m.s
-    t1, t2, t3, t4 = kf * o1 * o1, kf * o2 * o2, kf * o3 * o3, kf * o4 * o4
-    return (
-        t1 + t2 + t3 + t4,
-        -(ry[0] * t1 + ry[1] * t2 + ry[2] * t3 + ry[3] * t4),  # (r x (0,0,-T))_x = -ry T
-        rx[0] * t1 + rx[1] * t2 + rx[2] * t3 + rx[3] * t4,  # (r x (0,0,-T))_y = +rx T
-        m.k_m * (s[0] * t1 + s[1] * t2 + s[2] * t3 + s[3] * t4),
-        ex, ey, ez + jr * (s[0] * d1 + s[1] * d2 + s[2] * d3 + s[3] * d4),
-        -jr * (s[0] * o1 + s[1] * o2 + s[2] * o3 + s[3] * o4),
-    )
 
 
 def _deriv(m: PlantModel, pz: float, vx: float, vy: float, vz: float,
@@ -196,18 +100,14 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
         raise ValueError(f"step needs dt_s > 0 and substeps >= 1, got dt_s={dt_s!r}, substeps={substeps!r}")
     m = model_for(vehicle)
     wmax = m.omega_max
-    c1, c2, c3, c4 = (_clip01(motor_cmd[0]) * wmax, _clip01(motor_cmd[1]) * wmax,
-                      _clip01(motor_cmd[2]) * wmax, _clip01(motor_cmd[3]) * wmax)
+    c1, c2, c3, c4 = (clip01(motor_cmd[0]) * wmax, clip01(motor_cmd[1]) * wmax,
+                      clip01(motor_cmd[2]) * wmax, clip01(motor_cmd[3]) * wmax)
     ex, ey, ez = (_finite_or_zero(ext_torque_nm[0]), _finite_or_zero(ext_torque_nm[1]),
                   _finite_or_zero(ext_torque_nm[2]))
     h = dt_s / substeps
     h2, h6 = 0.5 * h, h / 6.0
     tau = m.tau_m
-    if tau > 0.0:
-        e_half, e_full = math.exp(-h2 / tau), math.exp(-h / tau)
-        inv_tau = 1.0 / tau
-    else:  # instantaneous motors: speed equals the command, no acceleration reaction
-        e_half = e_full = inv_tau = 0.0
+    e_half, e_full, inv_tau = lag_factors(h, tau)
 
     px, py, pz = state.pos_ned_m
     vx, vy, vz = state.vel_ned_m_s
@@ -221,14 +121,14 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
     # Deviations from the command decay as e^(-t/tau): Omega = c + g e, dOmega/dt = -g e / tau.
     g1, g2, g3, g4 = o1 - c1, o2 - c2, o3 - c3, o4 - c4
     it = -inv_tau
-    f0 = _forcing(m, o1, o2, o3, o4, g1 * it, g2 * it, g3 * it, g4 * it, ex, ey, ez)
+    f0 = forcing(m, o1, o2, o3, o4, g1 * it, g2 * it, g3 * it, g4 * it, ex, ey, ez)
 
     for _ in range(substeps):
         gm1, gm2, gm3, gm4 = g1 * e_half, g2 * e_half, g3 * e_half, g4 * e_half
         g1, g2, g3, g4 = g1 * e_full, g2 * e_full, g3 * e_full, g4 * e_full
-        fm = _forcing(m, c1 + gm1, c2 + gm2, c3 + gm3, c4 + gm4,
+        fm = forcing(m, c1 + gm1, c2 + gm2, c3 + gm3, c4 + gm4,
                       gm1 * it, gm2 * it, gm3 * it, gm4 * it, ex, ey, ez)
-        f1 = _forcing(m, c1 + g1, c2 + g2, c3 + g3, c4 + g4,
+        f1 = forcing(m, c1 + g1, c2 + g2, c3 + g3, c4 + g4,
                       g1 * it, g2 * it, g3 * it, g4 * it, ex, ey, ez)
 
         if on_ground:
@@ -328,24 +228,12 @@ def total_disturbance_nm(vehicle: Vehicle | PlantModel, state: PlantState, ext_t
     react = 0.0
     if motor_cmd is not None and m.tau_m > 0.0:
         k = m.j_r / m.tau_m
-        react = k * sum(s[i] * (_clip01(motor_cmd[i]) * m.omega_max - o[i]) for i in range(4))
+        react = k * sum(s[i] * (clip01(motor_cmd[i]) * m.omega_max - o[i]) for i in range(4))
     return (
         -m.djx * wy * wz - wy * hz + ext_torque_nm[0],
         -m.djy * wz * wx + wx * hz + ext_torque_nm[1],
         -m.djz * wx * wy + react + ext_torque_nm[2],
     )
-
-
-def hover_rotor_speed_rad_s(vehicle: Vehicle | PlantModel) -> float:
-    """Rotor speed at which four equal rotors carry the weight (out of ground effect)."""
-    m = model_for(vehicle)
-    return math.sqrt(m.weight / (4.0 * m.k_f))
-
-
-def hover_command(vehicle: Vehicle | PlantModel) -> float:
-    """Normalised motor command that hovers, out of ground effect (rotor speed is linear in it)."""
-    m = model_for(vehicle)
-    return hover_rotor_speed_rad_s(m) / m.omega_max
 
 
 def hover_state(vehicle: Vehicle | PlantModel, altitude_m: float, q: Quat = QUAT_IDENTITY,

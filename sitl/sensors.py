@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 from autopilot.frames import Vec3, q_rotate_inv
 from autopilot.vehicle import SensorNoise, Vehicle
-from sitl.plant import PlantModel, PlantState, specific_force_body_m_s2
+from sitl.plant import specific_force_body_m_s2
+from sitl.plant_model import PlantModel, PlantState
 
 # A mid-latitude Earth field (about Europe), NED, gauss: 0.47 G at ~63 deg inclination.
 EARTH_FIELD_NED_GAUSS: Vec3 = (0.21, 0.0, 0.42)

@@ -15,9 +15,10 @@ from dataclasses import replace
 from autopilot.config_schema import ConfigError
 from autopilot.frames import ZERO3
 from autopilot.vehicle import load_vehicle
-from sitl import plant
+from sitl import plant, rotors
 from sitl.disturbance import torque_nm as disturbance_torque_nm
 from sitl.hil_messages import HOME_ALT_AMSL_M, Motors
+from sitl.plant_model import model_for
 from sitl.scenario import load_scenario
 from sitl.sensors import ImuSample, SensorModel
 from sitl.serve_config import ServeConfig
@@ -34,7 +35,7 @@ class SimPlant:
             vehicle = load_vehicle(cfg.vehicle)
             if not sf.motor_lag:
                 vehicle = replace(vehicle, motor_time_constant_s=0.0)
-        self.model = plant.model_for(vehicle)
+        self.model = model_for(vehicle)
         self.rate_hz = float(cfg.rate_hz or scn.rate_hz)
         self.dt_s = 1.0 / self.rate_hz
         self.us_per_step = 1e6 / self.rate_hz
@@ -53,7 +54,7 @@ class SimPlant:
         self.dist = sf.disturbance
         self.inertia = vehicle.inertia_kg_m2
         # Commands "in flight" at the start: hover when airborne, off on the ground (as the offline loop).
-        u0 = plant.hover_command(vehicle) if sf.start.airborne else 0.0
+        u0 = rotors.hover_command(vehicle) if sf.start.airborne else 0.0
         self.delay: deque[Motors] | None = deque([(u0, u0, u0, u0)] * sf.delay_steps) if sf.delay_steps else None
         self.k = 0
         self.name = sf.name

@@ -26,7 +26,7 @@ from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 
-from sitl.plant import PlantState
+from sitl.plant_model import PlantState
 
 COLUMNS = ("t", "qw", "qx", "qy", "qz", "wx", "wy", "wz", "x", "y", "z", "vx", "vy", "vz",
            "m1", "m2", "m3", "m4", "armed", "on_ground", "zx", "zy", "zz")

@@ -11,7 +11,8 @@ import pytest
 from autopilot.frames import cross, norm, q_from_euler, q_norm, q_rotate
 from autopilot.vehicle import Vehicle
 from sitl import plant
-from sitl.plant import PlantState
+from sitl.plant_model import PlantState, model_for
+from sitl.rotors import hover_command
 
 VEHICLE = Vehicle()
 DT_S = 0.002  # 500 Hz, the default loop rate
@@ -34,7 +35,7 @@ def airborne_still(vehicle=VEHICLE, rate=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0)
 
 def test_hover_state_with_hover_command_stays_put_for_2_s():
     start = plant.hover_state(VEHICLE, 10.0)
-    u = plant.hover_command(VEHICLE)
+    u = hover_command(VEHICLE)
     end = run(VEHICLE, start, (u, u, u, u), 2.0)
     drift = norm(tuple(a - b for a, b in zip(end.pos_ned_m, start.pos_ned_m)))
     assert drift < 1e-3
@@ -43,7 +44,7 @@ def test_hover_state_with_hover_command_stays_put_for_2_s():
 
 
 def test_hover_command_spins_rotors_at_hover_speed():
-    w = plant.hover_command(VEHICLE) * VEHICLE.rotor_speed_max_rad_s
+    w = hover_command(VEHICLE) * VEHICLE.rotor_speed_max_rad_s
     assert 4 * VEHICLE.thrust_coef_n_s2 * w * w == pytest.approx(VEHICLE.mass_kg * G)
 
 
@@ -64,7 +65,7 @@ def test_resting_on_ground_with_zero_command_stays_at_rest_reading_minus_g():
 
 
 def test_thrust_below_weight_on_ground_stays_put_and_above_weight_lifts_off():
-    u = plant.hover_command(VEHICLE)
+    u = hover_command(VEHICLE)
     below = run(VEHICLE, plant.ground_state(VEHICLE), (0.95 * u,) * 4, 0.5)
     assert below.on_ground and below.pos_ned_m[2] == 0.0
     above = run(VEHICLE, plant.ground_state(VEHICLE), (1.2 * u,) * 4, 0.5)
@@ -153,7 +154,7 @@ def test_commands_outside_0_1_are_clipped():
 
 
 def _rate_after_extra_thrust_on(rotors: tuple[int, ...]) -> tuple[float, float, float]:
-    u = plant.hover_command(VEHICLE)
+    u = hover_command(VEHICLE)
     cmd = tuple(u + 0.05 if i + 1 in rotors else u for i in range(4))
     return run(VEHICLE, plant.hover_state(VEHICLE, 10.0), cmd, 0.05).rate_rad_s
 
@@ -212,19 +213,19 @@ def test_rotor_acceleration_reaction_yaws_with_a_speeding_up_ccw_rotor():
 
 def test_ground_effect_adds_thrust_close_to_the_ground_only():
     vehicle = Vehicle(ground_effect=True)
-    u = plant.hover_command(vehicle)
+    u = hover_command(vehicle)
     low = plant.step(vehicle, plant.hover_state(vehicle, 0.1), (u,) * 4, NO_TORQUE, DT_S)
     high = plant.step(vehicle, plant.hover_state(vehicle, 20.0), (u,) * 4, NO_TORQUE, DT_S)
     gain = 1.0 / (1.0 - (vehicle.rotor_radius_m / (4 * 0.1)) ** 2)  # Cheeseman-Bennett at h = 0.1 m
     assert low.vel_ned_m_s[2] == pytest.approx(-G * (gain - 1.0) * DT_S, rel=1e-3)  # pushed up
     assert abs(high.vel_ned_m_s[2]) < 1e-6
-    assert 1.0 < plant.model_for(vehicle).ground_effect_gain(0.0) <= 1.5
+    assert 1.0 < model_for(vehicle).ground_effect_gain(0.0) <= 1.5
 
 
 def test_step_accepts_a_precomputed_model_with_the_same_result():
     start = plant.hover_state(VEHICLE, 10.0)
     cmd = (0.6, 0.5, 0.55, 0.62)
-    via_model = plant.step(plant.model_for(VEHICLE), start, cmd, NO_TORQUE, DT_S)
+    via_model = plant.step(model_for(VEHICLE), start, cmd, NO_TORQUE, DT_S)
     assert via_model == plant.step(VEHICLE, start, cmd, NO_TORQUE, DT_S)
 
 

@@ -11,6 +11,7 @@ import pytest
 from autopilot.frames import q_from_euler
 from autopilot.vehicle import SensorNoise, Vehicle
 from sitl import plant
+from sitl.plant_model import PlantState
 from sitl.sensors import EARTH_FIELD_NED_GAUSS, ImuSample, SensorModel, isa_altitude_m, isa_pressure_hpa
 
 DT_S = 0.002
@@ -20,7 +21,7 @@ NOISY = Vehicle(noise=SensorNoise(gyro_noise_rad_s=0.003, gyro_bias_walk_rad_s2=
 WHITE_ONLY = Vehicle(noise=SensorNoise(gyro_noise_rad_s=0.003, accel_noise_m_s2=0.05, baro_noise_m=0.05))
 
 
-def spinning_hover() -> plant.PlantState:
+def spinning_hover() -> PlantState:
     return dataclasses.replace(plant.hover_state(QUIET, 12.0, q_from_euler(0.2, -0.1, 0.7)),
                                rate_rad_s=(0.3, -1.2, 2.5))
 

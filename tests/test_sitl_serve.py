@@ -27,7 +27,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.mavlink_fast import HilActuatorControls, encode_hil_actuator_controls
 from autopilot.vehicle import load_vehicle
 from sitl.hil_messages import FIELDS_UPDATED, HilCodec, motors_from
-from sitl.plant import hover_command
+from sitl.rotors import hover_command
 from sitl.truth_log import COLUMNS, TruthLog
 
 REPO = Path(__file__).resolve().parent.parent
