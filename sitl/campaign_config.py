@@ -28,10 +28,9 @@ from typing import Any
 import yaml
 
 from autopilot.config_schema import ConfigError, from_mapping, spec
-from autopilot.controller_config import load_controller_config
 from autopilot.frames import q_to_euler
 from autopilot.vehicle import SensorNoise, load_vehicle
-from sitl.scenario import Scenario, ScenarioFile, load_scenario
+from sitl.scenario import Scenario, ScenarioFile, load_scenario, resolve_scenario
 
 REPO = Path(__file__).resolve().parent.parent
 NOISY_VEHICLE = REPO / "config" / "vehicle_noisy.yaml"
@@ -74,34 +73,13 @@ class CampaignScenario:
 
 
 def _scenario_from_mapping(path: Path, data: dict[str, Any]) -> Scenario:
-    # load_scenario without its YAML read (ScenarioFile rejects the campaign key);
-    # the file resolution mirrors sitl/scenario.py.
+    # The file's sections besides campaign: validated as any scenario file (unknown keys fail,
+    # naming the file and key), then resolved by sitl/scenario.py itself.
     try:
         sf = from_mapping(ScenarioFile, data)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
-
-    def resolve(rel: str, key: str) -> Path:
-        p = (path.parent / rel).resolve()
-        if not p.is_file():
-            raise ConfigError(f"{path}: {key}: file not found: {p}")
-        return p
-
-    vehicle = load_vehicle(resolve(sf.vehicle, "vehicle"))
-    if not sf.motor_lag:
-        vehicle = dataclasses.replace(vehicle, motor_time_constant_s=0.0)
-    model = vehicle if sf.controller_vehicle is None else load_vehicle(resolve(sf.controller_vehicle,
-                                                                               "controller_vehicle"))
-    if sf.model_inertia_scale != 1.0:
-        model = dataclasses.replace(model, inertia_kg_m2=tuple(j * sf.model_inertia_scale
-                                                               for j in model.inertia_kg_m2))
-    ctrl = load_controller_config(resolve(sf.controller_config, "controller_config"))
-    if sf.maneuver.kind == "flip":
-        try:
-            sf.maneuver.flip_spec()
-        except ConfigError as exc:
-            raise ConfigError(f"{path}: {exc}") from None
-    return Scenario(path, sf, vehicle, model, ctrl)
+    return resolve_scenario(path, sf)
 
 
 def load_campaign(path: str | Path) -> CampaignScenario:

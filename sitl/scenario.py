@@ -138,7 +138,14 @@ def _resolve(base: Path, rel: str, key: str, scenario_path: Path) -> Path:
 
 def load_scenario(path: str | Path) -> Scenario:
     path = Path(path)
-    sf = load_yaml(ScenarioFile, path)
+    return resolve_scenario(path, load_yaml(ScenarioFile, path))
+
+
+def resolve_scenario(path: Path, sf: ScenarioFile) -> Scenario:
+    """The scenario ``sf`` read from ``path`` with the files it names loaded (relative to ``path``).
+
+    Apart from ``load_scenario`` so a caller that validated the mapping itself (a campaign file's
+    sections besides ``campaign:``) resolves it the same way."""
     base = path.parent
     vehicle = load_vehicle(_resolve(base, sf.vehicle, "vehicle", path))
     if not sf.motor_lag:
