@@ -52,7 +52,7 @@ class _Commands:
 
 def _take(server: "PlantServer", inc: Any, addr: tuple[str, int], cmds: _Commands) -> None:
     if addr != server.peer:
-        server._new_peer(addr)
+        server.new_peer(addr)
     if inc.actuator is not None:
         cmds.motors, cmds.armed, bad = motors_from(inc.actuator)
         cmds.time_usec = inc.actuator.time_usec
@@ -66,7 +66,7 @@ def _deliver_due(server: "PlantServer", now: float, cmds: _Commands) -> float | 
     nxt = None
     if tx is not None:
         for d in tx.due(now):
-            server._sendto(d)
+            server.sendto(d)
         nxt = tx.next_due()
     if rx is not None:
         for inc, addr in rx.due(now):
@@ -91,7 +91,7 @@ def free_running(server: "PlantServer", truth: TruthLog) -> None:
         if imp.stalled(sim.t_s):
             stats.stalled_samples += 1
         else:
-            server._send_sample(sim.sample())
+            server.send_sample(sim.sample())
         deadline += wall_per_step
         while True:  # take what arrives until this step's wall deadline
             now = clock()
@@ -118,7 +118,7 @@ def free_running(server: "PlantServer", truth: TruthLog) -> None:
             else:
                 _take(server, inc, addr, cmds)
         now = clock()
-        server._heartbeat_if_due(now)
+        server.heartbeat_if_due(now)
         if now - deadline > _MAX_LAG_S:
             deadline = now
         if cmds.time_usec >= 0:
@@ -131,6 +131,4 @@ def free_running(server: "PlantServer", truth: TruthLog) -> None:
                 stats.max_command_age_us = age
             if cmds.time_usec >= 0 and age == _GAP_US and len(stats.command_gaps) < _MAX_GAPS:
                 stats.command_gaps.append(sim.t_s)  # a command 20 ms old acting: the controller went quiet
-        t, state = sim.t_s, sim.state
-        truth.row(t, state, sim.advance(cmds.motors), cmds.armed, sim.last_zeta_nm)
-        stats.steps += 1
+        server.step_plant(truth, cmds.motors, cmds.armed)
