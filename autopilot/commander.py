@@ -1,13 +1,13 @@
-"""The vehicle's state machine: arming, modes, failsafes and the setpoint each mode flies; owns the flight core.
+"""The vehicle's state machine: arming, commands, mode changes, failsafes and the control step; owns the flight core.
 
 Pure: every input arrives as a call with the times it needs (sensor time
 from HIL_SENSOR.time_usec for control and IMU timers, wall time for link
 timers so `--speed 0` runs do not trip them), every output is a return
 value or an event in ``events``. The daemon glue only translates MAVLink to
-these calls and back. The flip's supervision (autopilot/flip_supervisor.py),
-the link timers (autopilot/link_watch.py) and landed detection
-(autopilot/touchdown.py) live in their own modules; this one decides what
-their findings do.
+these calls and back. What each mode flies (autopilot/mode_flight.py), the
+flip's supervision (autopilot/flip_supervisor.py), the link timers
+(autopilot/link_watch.py) and landed detection (autopilot/touchdown.py) live
+in their own modules; this one decides what their findings do.
 """
 
 from __future__ import annotations
@@ -16,14 +16,14 @@ import logging
 import math
 from dataclasses import dataclass, field
 
-from autopilot import modes
 from autopilot.commander_config import CommanderConfig
 from autopilot.commander_types import ACCEPTED, CmdResult, Event, LandedState, Result, Severity
 from autopilot.core import CoreOutput, FlightCore, ImuInput, Setpoint
 from autopilot.flip import FlipPhase
 from autopilot.flip_supervisor import FlipSupervisor, flip_spec
-from autopilot.frames import q_from_euler, q_to_euler, tilt_rad
+from autopilot.frames import q_to_euler, tilt_rad
 from autopilot.link_watch import LinkWatch
+from autopilot.mode_flight import ModeHolds, ModeStep, fly
 from autopilot.modes import OffboardSetpoint, Sticks
 from autopilot.px4_modes import FlightMode
 from autopilot.touchdown import Landing, TouchdownDetector
@@ -50,16 +50,14 @@ class Commander:
         self._last_sensor_t: float | None = None
         self._links = LinkWatch()
         self._home_z = 0.0
-        self._z_hold = 0.0
-        self._yaw_sp = 0.0
+        self._holds = ModeHolds()
         self._offboard: OffboardSetpoint | None = None
         self._sticks = Sticks()
         self._flips = FlipSupervisor(self._event)
         self._touchdown = TouchdownDetector()
         self._armed_s = 0.0
         self._mode_t_s = 0.0
-        self._takeoff_z = 0.0
-        self._takeoff_from_param = False  # _takeoff_z from MIS_TAKEOFF_ALT: refresh it at the next step
+        self._takeoff_from_param = False  # takeoff_z_m from MIS_TAKEOFF_ALT: refresh it at the next step
         self._obl_hold_until: float | None = None
         self.last_output: CoreOutput | None = None
 
@@ -80,6 +78,11 @@ class Commander:
     def altitude_m(self) -> float:
         """Estimated height above home (arming point), m."""
         return self._home_z - self.core.estimator.z_m
+
+    @property
+    def holds(self) -> ModeHolds:
+        """What the modes hold (altitude, heading, takeoff target), NED z in m and rad."""
+        return self._holds
 
     @property
     def flip_active(self) -> bool:
@@ -110,11 +113,11 @@ class Commander:
         prev, self.mode = self.mode, mode
         self._mode_t_s = 0.0
         self.core.reanchor()
-        self._z_hold = self.core.estimator.z_m
-        self._yaw_sp = q_to_euler(self.core.estimator.q)[2]
+        self._holds.z_hold_m = self.core.estimator.z_m
+        self._holds.yaw_sp_rad = q_to_euler(self.core.estimator.q)[2]
         if mode == FlightMode.TAKEOFF:
             # DO_SET_MODE AUTO.TAKEOFF climbs MIS_TAKEOFF_ALT above home; takeoff() may override.
-            self._takeoff_z = self._home_z - self.cfg.takeoff_alt_m
+            self._holds.takeoff_z_m = self._home_z - self.cfg.takeoff_alt_m
             self._takeoff_from_param = True
         if prev != mode:
             self._event(Severity.INFO, f"Mode {mode.px4_name}{' (' + why + ')' if why else ''}")
@@ -146,8 +149,8 @@ class Commander:
         self._home_z = self.core.estimator.z_m
         self.core.reanchor(reset_controller=True)
         self.core.reset_motors((0.0, 0.0, 0.0, 0.0))
-        self._z_hold = self._home_z
-        self._yaw_sp = q_to_euler(self.core.estimator.q)[2]
+        self._holds.z_hold_m = self._home_z
+        self._holds.yaw_sp_rad = q_to_euler(self.core.estimator.q)[2]
         self._touchdown.reset()
         self._armed_s = 0.0
         self._event(Severity.INFO, "Armed")
@@ -185,7 +188,7 @@ class Commander:
         if not 0.5 <= altitude_m <= 100.0:
             return CmdResult(Result.DENIED, f"Takeoff denied: altitude {altitude_m:.1f} m not in 0.5..100")
         self._enter(FlightMode.TAKEOFF)
-        self._takeoff_z = self._home_z - altitude_m
+        self._holds.takeoff_z_m = self._home_z - altitude_m
         self._takeoff_from_param = False
         return ACCEPTED
 
@@ -209,7 +212,7 @@ class Commander:
         except ValueError as exc:
             return CmdResult(Result.DENIED, f"Flip denied: {exc}")
         if self.mode == FlightMode.TAKEOFF:
-            if self._takeoff_z > self._home_z - self.cfg.flip_min_alt_m:
+            if self._holds.takeoff_z_m > self._home_z - self.cfg.flip_min_alt_m:
                 return CmdResult(Result.DENIED, "Flip denied: takeoff altitude below FLIP_MIN_ALT")
             self._flips.queue(spec, land_after)
             return ACCEPTED
@@ -292,13 +295,13 @@ class Commander:
         if self.armed and self.mode == FlightMode.OFFBOARD:
             self._check_offboard(wall_t_s)  # per step: detection within one control period
         if self.armed:
-            self._flips.poll_queue(self.mode, self.core.estimator, self._z_hold, self._home_z, cfg, dt)
+            self._flips.poll_queue(self.mode, self.core.estimator, self._holds.z_hold_m, self._home_z, cfg, dt)
             self._armed_s += dt
             if self._flips.land_due(self.mode, self._mode_t_s):
                 self._enter(FlightMode.LAND, "after flip")
         if self._takeoff_from_param:
             self._takeoff_from_param = False
-            self._takeoff_z = self._home_z - cfg.takeoff_alt_m
+            self._holds.takeoff_z_m = self._home_z - cfg.takeoff_alt_m
         sp = self._sp
         self._setpoint(sp, dt, wall_t_s)
         out = self.core.step(imu, sp, dt)
@@ -314,64 +317,27 @@ class Commander:
         return self._sticks
 
     def _setpoint(self, sp: Setpoint, dt: float, wall_t: float) -> None:
-        cfg = self.cfg
         est = self.core.estimator
-        lim = cfg.limits
         if not self.armed:
             self.core.reanchor()
             sp.motors_on = False
             return
         sp.motors_on = True
         sp.airmode = not self.landed and not (self.mode == FlightMode.LAND and self.altitude_m < AIRMODE_OFF_ALT_M)
-        level = modes.level_quat(est.q)
         if self._flips.active:
             done = self._flips.setpoint(sp, est, dt)
             if done is not None:
                 self._enter(FlightMode.LOITER)
-                self._z_hold = done.z_hold_m
+                self._holds.z_hold_m = done.z_hold_m
                 self._flips.land_later(done, self._mode_t_s)
             return
-        mode = self.mode
-        sticks = self._sticks_now(wall_t)
-        if self.landed and mode in (FlightMode.LOITER, FlightMode.LAND, FlightMode.ALTCTL):
-            climb = modes.altctl_climb_rate(sticks, lim) if mode == FlightMode.ALTCTL else None
-            if climb is None or climb >= 0.0:
-                modes.idle(sp, level, cfg.idle_thrust_n)
-                self.core.altitude.reset()
-                self._z_hold = est.z_m
-                return
-        if mode == FlightMode.OFFBOARD and self._offboard is not None:
-            modes.offboard(sp, self._offboard, lim)
-        elif mode == FlightMode.ACRO:
-            modes.acro(sp, sticks, lim)
-        elif mode == FlightMode.STABILIZED:
-            self._yaw_sp += sticks.yaw * lim.yaw_rate_max_rad_s * dt
-            modes.stabilized(sp, sticks, self._yaw_sp, lim)
-        elif mode == FlightMode.ALTCTL:
-            self._yaw_sp += sticks.yaw * lim.yaw_rate_max_rad_s * dt
-            q_t = q_from_euler(sticks.roll * lim.tilt_max_rad, -sticks.pitch * lim.tilt_max_rad, self._yaw_sp)
-            climb = modes.altctl_climb_rate(sticks, lim)
-            if climb is None:
-                modes.altitude_hold(sp, q_t, self._z_hold)
-            else:
-                modes.climb_rate(sp, q_t, climb)
-                self._z_hold = est.z_m
-        elif mode == FlightMode.TAKEOFF and self.landed and self._armed_s < cfg.spoolup_s:
-            # PX4's COM_SPOOLUP_TIME: rotors at idle for a fixed (sensor) time after
-            # arming, which also makes arm-then-takeoff independent of GCS latency.
-            modes.idle(sp, level, cfg.idle_thrust_n)
-            self._z_hold = est.z_m
-        elif mode == FlightMode.TAKEOFF:
-            # Ramp the altitude setpoint at MPC_TKO_SPEED, PX4-style smooth takeoff.
-            self._z_hold = max(self._takeoff_z, self._z_hold - cfg.takeoff_speed_m_s * dt)
-            modes.altitude_hold(sp, level, self._z_hold)
-            if est.z_m - self._takeoff_z < 0.15:
-                self._enter(FlightMode.LOITER, "takeoff done")
-                self._z_hold = self._takeoff_z
-        elif mode == FlightMode.LAND:
-            modes.climb_rate(sp, level, cfg.land_speed_m_s)
-        else:  # LOITER, and OFFBOARD before any setpoint
-            modes.altitude_hold(sp, level, self._z_hold)
+        step = fly(sp, self.mode, self._holds, est, self._sticks_now(wall_t), self._offboard, self.landed,
+                   self._armed_s, self.cfg, dt)
+        if step is ModeStep.IDLE_ON_GROUND:
+            self.core.altitude.reset()
+        elif step is ModeStep.TAKEOFF_DONE:
+            self._enter(FlightMode.LOITER, "takeoff done")
+            self._holds.z_hold_m = self._holds.takeoff_z_m
 
     def _update_landed(self, out: CoreOutput, dt: float) -> None:
         change = self._touchdown.update(self.landed, self.armed, self.mode == FlightMode.LAND, self.altitude_m,

@@ -136,8 +136,9 @@ def finite_state(v: Flying) -> list[str]:
     """Names of commander/core values that are not finite (empty when all are)."""
     c = v.cmd
     est = c.core.estimator
+    h = c.holds
     values: dict[str, Any] = {"q": est.q, "z": est.z_m, "vz": est.vz_m_s, "altitude": c.altitude_m,
-                              "z_hold": c._z_hold, "yaw_sp": c._yaw_sp, "takeoff_z": c._takeoff_z,
+                              "z_hold": h.z_hold_m, "yaw_sp": h.yaw_sp_rad, "takeoff_z": h.takeoff_z_m,
                               "q_d": c.core.reference.q_d, "w_d": c.core.reference.rate_d_rad_s,
                               "zeta": c.core.controller.zeta_hat_nm}
     sp = c._sp
