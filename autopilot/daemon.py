@@ -7,17 +7,27 @@ shutdown (motors to zero, logs flushed and closed; latency.json and
 links.json written). Signal handlers only set a flag; a second signal
 forces exit.
 
+Ground traffic never stands between an IMU sample and its answer: a GCS or
+API datagram is only queued when it arrives (the inbox), and the inbox, the
+telemetry tick and the outbox of bulk replies (parameter lists) run right
+after a control step has sent its actuator reply, in the gap before the next
+sample, within PUMP_BUDGET_S and never starting while a sample is waiting
+(at least PUMP_MIN_DATAGRAMS per step, so a flood cannot starve the ground
+links either; past INBOX_MAX it is dropped and counted). Without a plant
+stepping the loop (no SITL, or it went quiet for SIM_IDLE_S) the same work
+runs from the event loop: a timer for the tick, a callback for the queues.
+
 Hostile peers: each datagram is parsed on its own, garbage counted (link.py);
-a signing key or system-id allow-list gates state changes (signing.py); bulk
-replies (parameter lists) are paced through an outbox so ground stations
-cannot hold up an IMU sample; a tick late because the daemon itself was not
-scheduled does not judge the links.
+a signing key or system-id allow-list gates state changes (signing.py); a
+tick late because the daemon itself was not scheduled does not judge the
+links.
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
+import select
 import signal
 import time
 from collections import deque
@@ -51,6 +61,10 @@ STATE_COMMANDS = frozenset({M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MOD
 FLUSH_S = 1.0
 BULK_REPLY = 8  # replies longer than this are paced through the outbox
 OUTBOX_MAX = 4096  # a flood of list requests drops the oldest queued replies
+INBOX_MAX = 1024  # ground datagrams waiting for the pump; past this a flood is dropped (counted as rejected)
+PUMP_BUDGET_S = 0.0005  # ground work per control step (the step is 2 ms at 500 Hz, its answer takes ~0.2 ms)
+PUMP_MIN_DATAGRAMS = 2  # handled per step even with a sample waiting: a flood cannot starve the ground links
+SIM_IDLE_S = 2 * TICK_S  # no control step for this long: the event loop runs the tick and the queues itself
 STALL_S = 0.25  # a tick this late means the daemon itself lost the CPU
 REFUSAL_TEXT_PERIOD_S = 2.0  # at most one STATUSTEXT per this about refused (unsigned...) messages
 LINK_IDS = {"gcs": 1, "api": 2}  # MAVLink 2 signing link ids of our outgoing streams
@@ -108,6 +122,15 @@ class Daemon:
         self._last_refusal_text = -1e9
         self._outbox: deque[Any] = deque(maxlen=OUTBOX_MAX)
         self._outbox_dropped = 0
+        self._inbox: deque[tuple[str, bytes, tuple[str, int]]] = deque()
+        self._inbox_dropped = 0
+        self._pump_scheduled = False
+        self._sim_poll: Any = None  # select.poll on the sim socket: is an IMU sample waiting?
+        self._last_step = -1e9
+        self._last_tick = self._next_tick = time.monotonic()
+        self._last_flush = self._last_tick
+        self._last_sim_hb = 0.0
+        self._last_state = (self.commander.armed, self.commander.mode)
         self.schedules = {"gcs": Schedule(), "api": Schedule()}
         self.transports: dict[str, UdpTransport] = {}
         self.stepper: SimStepper | None = None
@@ -135,6 +158,68 @@ class Daemon:
             if tr is not None:
                 tr.send(msg)
 
+    # -- the ground links' inbox and the pump ----------------------------------------
+    def _on_ground_datagram(self, name: str, data: bytes, addr: tuple[str, int]) -> None:
+        """datagram_received of the GCS and API links: queue the bytes, nothing more (see the module doc)."""
+        if len(self._inbox) >= INBOX_MAX:
+            self._inbox_dropped += 1
+            self.links[name].reject("input queue full")
+            return
+        self._inbox.append((name, data, addr))
+        if not self._sim_active(time.monotonic()):
+            self._schedule_pump()
+
+    def _sim_active(self, now: float) -> bool:
+        """A plant is stepping the loop: its steps run the pump (after_step)."""
+        return now - self._last_step < SIM_IDLE_S
+
+    def _sample_waiting(self) -> bool:
+        return self._sim_poll is not None and bool(self._sim_poll.poll(0))
+
+    def _schedule_pump(self) -> None:
+        if not self._pump_scheduled:
+            self._pump_scheduled = True
+            asyncio.get_running_loop().call_soon(self._idle_pump)
+
+    def _idle_pump(self) -> None:
+        """No plant stepping: the queues from the event loop, a budget per pass, then the next pass."""
+        self._pump_scheduled = False
+        if self._sim_active(time.monotonic()):
+            return  # the next control step pumps
+        self._pump(time.perf_counter() + PUMP_BUDGET_S, 0)
+        if self._inbox or self._outbox:
+            self._schedule_pump()
+
+    def after_step(self) -> None:
+        """Called by the sim stepper once a step's actuator reply is on the wire: the ground work of one step."""
+        self._last_step = now = time.monotonic()
+        deadline = time.perf_counter() + PUMP_BUDGET_S
+        self._pump_inbox(deadline, PUMP_MIN_DATAGRAMS)
+        if now >= self._next_tick:
+            self._tick_once(now)
+        self._pump_outbox(deadline, 1)
+
+    def _pump(self, deadline: float, min_datagrams: int) -> None:
+        self._pump_inbox(deadline, min_datagrams)
+        self._pump_outbox(deadline, 0)
+
+    def _pump_inbox(self, deadline: float, min_datagrams: int) -> None:
+        inbox, n = self._inbox, 0
+        while inbox and (n < min_datagrams or (time.perf_counter() < deadline and not self._sample_waiting())):
+            name, data, addr = inbox.popleft()
+            n += 1
+            try:
+                self._on_gcs_datagram(name, data, addr)
+            except Exception:  # a handler bug must not take the link (or the daemon) down
+                self.links[name].reject("handler error")
+                log.exception("%s link: error handling a datagram from %s", name, addr)
+
+    def _pump_outbox(self, deadline: float, min_messages: int) -> None:
+        outbox, n = self._outbox, 0
+        while outbox and (n < min_messages or (time.perf_counter() < deadline and not self._sample_waiting())):
+            self.broadcast(outbox.popleft())
+            n += 1
+
     def _on_gcs_datagram(self, name: str, data: bytes, addr: tuple[str, int]) -> None:
         link = self.links[name]
         tr = self.transports[name]
@@ -159,19 +244,13 @@ class Daemon:
                 self.broadcast(self.telemetry.heartbeat())
 
     def _queue(self, msg: Any) -> None:
-        """A bulk reply (a parameter list: ~90 messages to every peer) goes out one message per event-loop
-        pass, so an IMU sample arriving meanwhile waits for one send, not for all of them."""
+        """A bulk reply (a parameter list: ~90 messages to every peer) goes out through the pump, a few
+        messages per step, so it never holds up an IMU sample."""
         if len(self._outbox) == OUTBOX_MAX:
             self._outbox_dropped += 1
         self._outbox.append(msg)
-        if len(self._outbox) == 1:
-            asyncio.get_running_loop().call_soon(self._drain_outbox)
-
-    def _drain_outbox(self) -> None:
-        if self._outbox:
-            self.broadcast(self._outbox.popleft())
-        if self._outbox:
-            asyncio.get_running_loop().call_soon(self._drain_outbox)
+        if not self._sim_active(time.monotonic()):
+            self._schedule_pump()
 
     def _admit(self, name: str, msg: Any) -> bool:
         why = self.gate.check(msg)
@@ -188,47 +267,54 @@ class Daemon:
 
     # -- tasks ------------------------------------------------------------------
     async def _tick(self) -> None:
-        last_flush = time.monotonic()
-        last_sim_hb = 0.0
-        last_tick = time.monotonic()
-        last_state = (self.commander.armed, self.commander.mode)
+        """The tick's timer, for when no plant steps the loop (while one does, after_step runs the tick)."""
         for text in self._startup_texts:
             self.broadcast(statustext(M.MAV_SEVERITY_WARNING, text))
+        self._last_tick = self._next_tick = time.monotonic()
         while not self.stop.is_set():
             now = time.monotonic()
-            if now - last_tick > STALL_S:
-                # We were not scheduled: the links' silence is ours, not theirs. Let the datagrams that
-                # queued up meanwhile be read before any watchdog judges the links.
-                log.warning("daemon loop stalled %.0f ms; link watchdogs wait one tick", (now - last_tick) * 1e3)
-            else:
-                self.commander.check_links(now)
-            last_tick = now
-            for ev in self.commander.drain_events():
-                self.broadcast(statustext(int(ev.severity), ev.text))
-            state = (self.commander.armed, self.commander.mode)
-            if state != last_state:  # takeoff done, failsafes, auto-disarm: say so now, not within 1 s
-                last_state = state
-                self.broadcast(self.telemetry.heartbeat())
-            imu_text = self.stepper.imu_watch.report(now) if self.stepper is not None else None
-            if imu_text is not None:
-                log.warning("%s", imu_text)
-                self.broadcast(statustext(M.MAV_SEVERITY_WARNING, imu_text))
-            for name, sched in self.schedules.items():
-                tr = self.transports[name]
-                for mid in sched.due(now):
-                    msg = self.telemetry.build(mid, now)
-                    if msg is not None:
-                        tr.send(msg)
-            if now - last_sim_hb >= 1.0:
-                last_sim_hb = now
-                self.transports["sim"].send(self.telemetry.heartbeat())
-            if now - last_flush >= FLUSH_S:
-                last_flush = now
-                self.flush_logs()
-            try:
-                await asyncio.wait_for(self.stop.wait(), TICK_S)
-            except TimeoutError:
-                pass
+            if self._sim_active(now):
+                await asyncio.sleep(SIM_IDLE_S)  # only to notice the plant going quiet
+                continue
+            if now >= self._next_tick:
+                self._pump(time.perf_counter() + PUMP_BUDGET_S, 0)  # what arrived first, before the watchdogs
+                self._tick_once(now)
+                if self._inbox or self._outbox:
+                    self._schedule_pump()
+            await asyncio.sleep(max(0.0, self._next_tick - time.monotonic()))
+
+    def _tick_once(self, now: float) -> None:
+        """Watchdogs, events, telemetry, the sim heartbeat and log flushes: every TICK_S."""
+        self._next_tick = max(self._next_tick + TICK_S, now)  # keep the phase, never a burst after a stall
+        if now - self._last_tick > STALL_S:
+            # We were not scheduled: the links' silence is ours, not theirs. Let the datagrams that
+            # queued up meanwhile be read before any watchdog judges the links.
+            log.warning("daemon loop stalled %.0f ms; link watchdogs wait one tick", (now - self._last_tick) * 1e3)
+        else:
+            self.commander.check_links(now)
+        self._last_tick = now
+        for ev in self.commander.drain_events():
+            self.broadcast(statustext(int(ev.severity), ev.text))
+        state = (self.commander.armed, self.commander.mode)
+        if state != self._last_state:  # takeoff done, failsafes, auto-disarm: say so now, not within 1 s
+            self._last_state = state
+            self.broadcast(self.telemetry.heartbeat())
+        imu_text = self.stepper.imu_watch.report(now) if self.stepper is not None else None
+        if imu_text is not None:
+            log.warning("%s", imu_text)
+            self.broadcast(statustext(M.MAV_SEVERITY_WARNING, imu_text))
+        for name, sched in self.schedules.items():
+            tr = self.transports[name]
+            for mid in sched.due(now):
+                msg = self.telemetry.build(mid, now)
+                if msg is not None:
+                    tr.send(msg)
+        if now - self._last_sim_hb >= 1.0:
+            self._last_sim_hb = now
+            self.transports["sim"].send(self.telemetry.heartbeat())
+        if now - self._last_flush >= FLUSH_S:
+            self._last_flush = now
+            self.flush_logs()
 
     async def _param_saver(self) -> None:
         while not self.stop.is_set():
@@ -271,7 +357,12 @@ class Daemon:
         self.stepper.transport = self.transports["sim"]
         for name, port in (("gcs", self.cfg.gcs_port), ("api", self.cfg.api_port)):
             self.transports[name] = await open_udp(self.links[name], (host, 0), (host, port),
-                                                   lambda d, a, n=name: self._on_gcs_datagram(n, d, a))
+                                                   lambda d, a, n=name: self._on_ground_datagram(n, d, a))
+        sim_sock = self.transports["sim"].transport.get_extra_info("socket") if self.transports["sim"].transport \
+            else None
+        if sim_sock is not None:
+            self._sim_poll = select.poll()
+            self._sim_poll.register(sim_sock.fileno(), select.POLLIN)
         local = {n: t.transport.get_extra_info("sockname")[1] for n, t in self.transports.items() if t.transport}
         log.info("autopilot up: sim -> %s:%d, gcs -> %d, api -> %d; local ports sim %d gcs %d api %d", host,
                  self.cfg.sim_port, self.cfg.gcs_port, self.cfg.api_port, local["sim"], local["gcs"], local["api"])

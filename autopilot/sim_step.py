@@ -2,7 +2,8 @@
 
 Runs inside the datagram callback, so nothing waits on the event loop
 between IMU-in and actuator-out (PX4 triggers its rate loop on gyro data the
-same way). The two hot messages use the bare struct codec in
+same way); once the answer is sent, the daemon's ground work for the step
+runs (Daemon.after_step). The two hot messages use the bare struct codec in
 autopilot/mavlink_fast.py; anything else on the link goes through pymavlink.
 Non-finite sensor values never reach the core: the core refuses the sample
 and the last valid motor command is held for that step (zero when disarmed).
@@ -127,6 +128,7 @@ class SimStepper:
                                 *hs.gyro, *ref.rate_d_rad_s, *est.q, *ref.q_d, *out.zeta_hat_nm,
                                 *out.torque_cmd_nm, *out.allocation.torque_nm, *motors, est.z_m, est.vz_m_s,
                                 out.allocation.thrust_n))
+        self.daemon.after_step()  # the ground links' work, in the gap before the next sample
 
     def motors_off(self) -> None:
         """Shutdown: tell the plant the motors are stopped and we are disarmed."""
