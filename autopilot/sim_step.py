@@ -11,9 +11,11 @@ and the last valid motor command is held for that step (zero when disarmed).
 
 from __future__ import annotations
 
+import fcntl
 import json
 import logging
 import math
+import struct
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -36,6 +38,7 @@ ARMED_FLAG = 128
 CUSTOM_MODE_FLAG = 1
 LOCKSTEP_FLAG = 1
 MAX_LATENCY_SAMPLES = 200_000
+SIOCGSTAMPNS = 0x8907  # Linux: kernel receive time of the last datagram read from a socket
 ZERO_CONTROLS = (0.0,) * 16
 
 
@@ -57,6 +60,8 @@ class SimStepper:
         self.peer: tuple[str, int] | None = None
         self.steps = 0
         self.latency_ns: list[int] = []
+        self.wait_ns: list[int] = []  # kernel arrival of the sample to the start of its step
+        self._fd: int | None = None
         self._seq = 0
         self._last_motors = (0.0, 0.0, 0.0, 0.0)
         self._last_time_usec = -1
@@ -94,7 +99,24 @@ class SimStepper:
             self.link.reject("out-of-order HIL_SENSOR")
             return
         self._last_time_usec = hs.time_usec
+        if len(self.wait_ns) < MAX_LATENCY_SAMPLES:
+            self._record_wait(time.time_ns() - (time.perf_counter_ns() - t0))
         self.step(hs, addr, t0)
+
+    def _record_wait(self, t0_wall_ns: int) -> None:
+        """How long the sample sat in our socket before its step began: the queueing that load adds."""
+        if self._fd is None:
+            sock = self.transport.transport.get_extra_info("socket") if self.transport and self.transport.transport \
+                else None
+            self._fd = sock.fileno() if sock is not None else -1
+        if self._fd < 0:
+            return
+        try:
+            sec, nsec = struct.unpack("qq", fcntl.ioctl(self._fd, SIOCGSTAMPNS, bytes(16)))
+        except OSError:
+            self._fd = -1  # not Linux, or no timestamp: no figure
+            return
+        self.wait_ns.append(max(0, t0_wall_ns - (sec * 1_000_000_000 + nsec)))
 
     def step(self, hs: mavlink_fast.HilSensor, addr: tuple[str, int], t0_ns: int = 0) -> None:
         self.daemon.apply_params_if_changed()
@@ -143,6 +165,9 @@ class SimStepper:
         stats: dict[str, Any] = {"steps": self.steps, "samples": len(lat), "duplicates": self.duplicates}
         if lat:
             stats.update(median_us=lat[len(lat) // 2] / 1000.0, p99_us=lat[int(len(lat) * 0.99)] / 1000.0)
+        wait = sorted(self.wait_ns[1:])  # the first reading is when timestamping was switched on
+        if wait:
+            stats.update(wait_median_us=wait[len(wait) // 2] / 1000.0, wait_p99_us=wait[int(len(wait) * 0.99)] / 1000.0)
         try:
             path.write_text(json.dumps(stats))
         except OSError as exc:

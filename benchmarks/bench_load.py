@@ -7,8 +7,10 @@ half on the API link), each sending heartbeats at 1 Hz, SET_ATTITUDE_TARGET
 at 50 Hz, a PARAM_REQUEST_LIST at the start and every 5 s, and
 SET_MESSAGE_INTERVAL requests (ATTITUDE at 50 Hz, ATTITUDE_QUATERNION at
 100 Hz), and counting what they hear. Figures: the daemon's step time
-(IMU-in to actuator-out inside its callback, latency.json) and the SITL's
-round trip (HIL_SENSOR out to the answer back, queueing included,
+(IMU-in to actuator-out inside its callback, latency.json), how long each
+IMU sample sat in the daemon's socket before its step began (the kernel's
+receive time to the step: the queueing that load adds on the daemon's side,
+latency.json) and the SITL's round trip (HIL_SENSOR out to the answer back, queueing included,
 --stats-json), medians and p99; missed steps (SITL vs daemon step counts);
 clients that got heartbeats and a complete parameter list.
 """
@@ -171,8 +173,12 @@ def run(quick: bool = False, clients: int = 10) -> list[Row]:
         loaded = flight(Path(d) / "loaded", clients, hover_s)
     rows = []
     for what, key_med, key_p99, src in (("daemon step (IMU-in -> actuator-out)", "median_us", "p99_us", "daemon"),
+                                        ("IMU sample wait in the daemon (kernel -> step)", "wait_median_us",
+                                         "wait_p99_us", "daemon"),
                                         ("SITL round trip (queueing included)", "rtt_median_us", "rtt_p99_us", "sitl")):
         q, lo = getattr(quiet, src), getattr(loaded, src)
+        if key_med not in q or key_med not in lo:
+            continue  # no kernel receive timestamps on this OS
         rows.append(Row(f"{what}, quiet", q[key_med], q[key_p99], "us"))
         rows.append(Row(f"{what}, {clients} GCS clients", lo[key_med], lo[key_p99], "us", "<= 1.2 x quiet",
                         f"x {lo[key_med] / q[key_med]:.2f} median, x {lo[key_p99] / q[key_p99]:.2f} p99"))
