@@ -122,6 +122,8 @@ class Daemon:
         self._last_refusal_text = -1e9
         self._outbox: deque[Any] = deque(maxlen=OUTBOX_MAX)
         self._outbox_dropped = 0
+        self.behind_ground_work = False  # ground work just ended with an IMU sample waiting
+        self.steps_behind_ground_work = 0  # steps whose sample waited for the end of some ground work
         self._inbox: deque[tuple[str, bytes, tuple[str, int]]] = deque()
         self._inbox_dropped = 0
         self._pump_scheduled = False
@@ -187,6 +189,8 @@ class Daemon:
         if self._sim_active(time.monotonic()):
             return  # the next control step pumps
         self._pump(time.perf_counter() + PUMP_BUDGET_S, 0)
+        if self._sample_waiting():
+            self.behind_ground_work = True
         if self._inbox or self._outbox:
             self._schedule_pump()
 
@@ -198,6 +202,8 @@ class Daemon:
         if now >= self._next_tick:
             self._tick_once(now)
         self._pump_outbox(deadline, 1)
+        if self._sample_waiting():
+            self.behind_ground_work = True
 
     def _pump(self, deadline: float, min_datagrams: int) -> None:
         self._pump_inbox(deadline, min_datagrams)
@@ -279,6 +285,8 @@ class Daemon:
             if now >= self._next_tick:
                 self._pump(time.perf_counter() + PUMP_BUDGET_S, 0)  # what arrived first, before the watchdogs
                 self._tick_once(now)
+                if self._sample_waiting():
+                    self.behind_ground_work = True
                 if self._inbox or self._outbox:
                     self._schedule_pump()
             await asyncio.sleep(max(0.0, self._next_tick - time.monotonic()))

@@ -3,8 +3,10 @@
 Per link (sim, gcs, api): frames received, frames rejected (by reason) and
 frames sent; the handler's refused setpoints and commands; signing refusals
 by reason and ignored unsigned heartbeats; the sim link's IMU stream
-(control steps, samples missing, reordered, resent). What the fuzz and load
-benchmarks read, and what SYS_STATUS errors_comm sums up in flight.
+(control steps, samples missing, reordered, resent); steps whose IMU sample
+waited for ground-link work to end (``steps_behind_ground_work``). What the
+fuzz and load benchmarks read, and what SYS_STATUS errors_comm sums up in
+flight.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ def link_stats(d: "Daemon") -> dict[str, Any]:
         "commands_refused": d.handler.counters.commands_refused,
         "signing_refused": dict(d.gate.refused), "heartbeats_ignored": d.gate.ignored_heartbeats,
         "outbox_dropped": d._outbox_dropped, "inbox_dropped": d._inbox_dropped,
+        "steps_behind_ground_work": d.steps_behind_ground_work,
         "steps": st.steps if st else 0, "imu_missing": st.imu_watch.missing_total if st else 0,
         "imu_reordered": st.imu_watch.stale_total if st else 0, "imu_resent": st.duplicates if st else 0}
 

@@ -99,6 +99,9 @@ class SimStepper:
             self.link.reject("out-of-order HIL_SENSOR")
             return
         self._last_time_usec = hs.time_usec
+        if self.daemon.behind_ground_work:
+            self.daemon.behind_ground_work = False
+            self.daemon.steps_behind_ground_work += 1
         if len(self.wait_ns) < MAX_LATENCY_SAMPLES:
             self._record_wait(time.time_ns() - (time.perf_counter_ns() - t0))
         self.step(hs, addr, t0)

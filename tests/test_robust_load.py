@@ -3,15 +3,24 @@
 Behaviour only (timing is ``make bench``'s, benchmarks/bench_load.py): ten
 clients, half on the GCS link and half on the API link, each with heartbeats,
 a 50 Hz setpoint stream, parameter-list and message-interval requests, for a
-few seconds of real-time lockstep hover.
+few seconds of real-time lockstep hover. In process: the daemon queues ground
+datagrams and handles them in the gap after a control step (or on the next
+event-loop pass without a plant), bounded and counted under a flood.
 """
 
 from __future__ import annotations
 
+import asyncio
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
+from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot import daemon as daemon_mod
+from autopilot.daemon import Daemon, DaemonConfig
+from autopilot.link import UdpTransport
 from benchmarks import bench_load
 
 CLIENTS = 10
@@ -27,3 +36,90 @@ def test_ten_ground_stations_are_all_served_while_the_vehicle_hovers_and_no_step
         assert c.acks >= 2, (i, c.acks)  # both message-interval requests answered
     assert r.sitl["steps"] > 0 and r.steps_missed == 0, (r.sitl["steps"], r.daemon["steps"])
     assert r.altitude_end_m == pytest.approx(3.0, abs=0.3)
+
+
+# -- the pump, in process: when ground datagrams are handled --------------------------------------------------------
+
+class _Wire:
+    """A stand-in asyncio transport: records what was sent."""
+
+    def __init__(self) -> None:
+        self.sent: list[bytes] = []
+
+    def sendto(self, data: bytes, addr: Any) -> None:
+        self.sent.append(data)
+
+    def get_extra_info(self, key: str) -> Any:
+        return None
+
+
+@pytest.fixture
+def d(tmp_path: Path) -> Iterator[Daemon]:
+    """A daemon with stand-in sockets (no plant, no ground station)."""
+    d = Daemon(DaemonConfig(log_dir=tmp_path))
+    for name in ("sim", "gcs", "api"):
+        tr = UdpTransport(d.links[name], ("127.0.0.1", 9), lambda data, addr: None)
+        tr.transport = _Wire()  # type: ignore[assignment]
+        d.transports[name] = tr
+    yield d
+    for link in d.links.values():
+        link.close()
+    d.flight_log.close()
+
+
+GCS = ("127.0.0.1", 14550)
+
+
+def _frame(msg: Any) -> bytes:
+    return bytes(msg.pack(mavlink.MAVLink(None, srcSystem=255, srcComponent=190)))
+
+
+PARAM_LIST = _frame(mavlink.MAVLink_param_request_list_message(1, 1))
+PING = _frame(mavlink.MAVLink_command_long_message(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                                   mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0))
+
+
+def test_while_the_plant_steps_ground_datagrams_wait_for_the_gap_after_a_step(d: Daemon) -> None:
+    async def run() -> None:
+        d.after_step()  # a plant is stepping the loop (this step's tick: telemetry)
+        wire = d.transports["gcs"].transport
+        wire.sent.clear()
+        d._on_ground_datagram("gcs", PING, GCS)
+        await asyncio.sleep(0)
+        assert d.links["gcs"].received == 0 and wire.sent == []  # only queued: the next IMU sample comes first
+        d.after_step()
+        assert d.links["gcs"].received == 1 and len(wire.sent) >= 2  # ACK and AUTOPILOT_VERSION
+        d._on_ground_datagram("gcs", PARAM_LIST, GCS)
+        d.after_step()
+        assert d._outbox  # ~90 PARAM_VALUEs go out over the next steps, not all at once
+        for _ in range(200):
+            d.after_step()
+        assert not d._outbox
+
+    asyncio.run(run())
+
+
+def test_without_a_plant_ground_datagrams_are_handled_on_the_next_loop_pass(d: Daemon) -> None:
+    async def run() -> None:
+        d._on_ground_datagram("gcs", PARAM_LIST, GCS)
+        for _ in range(500):
+            await asyncio.sleep(0)
+            if not d._outbox and not d._inbox:
+                break
+        assert d.links["gcs"].received == 1 and not d._outbox and not d._inbox  # the whole list is out
+
+    asyncio.run(run())
+
+
+def test_a_flood_is_bounded_counted_and_still_served_while_a_sample_is_always_waiting(d: Daemon) -> None:
+    async def run() -> None:
+        d._sample_waiting = lambda: True  # type: ignore[method-assign]  # the worst case: a sample always queued
+        d.after_step()
+        for _ in range(daemon_mod.INBOX_MAX + 10):
+            d._on_ground_datagram("api", PING, GCS)
+        assert d._inbox_dropped == 10 and d.links["api"].reasons["input queue full"] == 10
+        assert d._comm_counts()[0] == 10  # SYS_STATUS errors_comm
+        d.after_step()
+        assert d.links["api"].received == daemon_mod.PUMP_MIN_DATAGRAMS  # some progress every step regardless
+
+    asyncio.run(run())
