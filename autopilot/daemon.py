@@ -11,9 +11,10 @@ Ground traffic never stands between an IMU sample and its answer: a GCS or
 API datagram is only queued when it arrives (the inbox), and the inbox, the
 telemetry tick and the outbox of bulk replies (parameter lists) run right
 after a control step has sent its actuator reply, in the gap before the next
-sample, within PUMP_BUDGET_S and never starting while a sample is waiting
-(at least PUMP_MIN_DATAGRAMS per step, so a flood cannot starve the ground
-links either; past INBOX_MAX it is dropped and counted). Without a plant
+sample, within PUMP_BUDGET_S and not starting while a sample is waiting
+(unless the queues have waited PUMP_STARVE_S: then PUMP_MIN_DATAGRAMS a
+step, so neither side starves the other; past INBOX_MAX a flood is dropped
+and counted). Without a plant
 stepping the loop (no SITL, or it went quiet for SIM_IDLE_S) the same work
 runs from the event loop: a timer for the tick, a callback for the queues.
 
@@ -63,7 +64,8 @@ BULK_REPLY = 8  # replies longer than this are paced through the outbox
 OUTBOX_MAX = 4096  # a flood of list requests drops the oldest queued replies
 INBOX_MAX = 1024  # ground datagrams waiting for the pump; past this a flood is dropped (counted as rejected)
 PUMP_BUDGET_S = 0.0005  # ground work per control step (the step is 2 ms at 500 Hz, its answer takes ~0.2 ms)
-PUMP_MIN_DATAGRAMS = 2  # handled per step even with a sample waiting: a flood cannot starve the ground links
+PUMP_MIN_DATAGRAMS = 2  # per step, sample waiting or not, once the queues have waited PUMP_STARVE_S
+PUMP_STARVE_S = 0.02  # the longest ground traffic (or the tick) waits on back-to-back samples
 SIM_IDLE_S = 2 * TICK_S  # no control step for this long: the event loop runs the tick and the queues itself
 STALL_S = 0.25  # a tick this late means the daemon itself lost the CPU
 REFUSAL_TEXT_PERIOD_S = 2.0  # at most one STATUSTEXT per this about refused (unsigned...) messages
@@ -127,6 +129,7 @@ class Daemon:
         self._inbox: deque[tuple[str, bytes, tuple[str, int]]] = deque()
         self._inbox_dropped = 0
         self._pump_scheduled = False
+        self._starved_since: float | None = None  # since when the queues have waited on back-to-back samples
         self._sim_poll: Any = None  # select.poll on the sim socket: is an IMU sample waiting?
         self._last_step = -1e9
         self._last_tick = self._next_tick = time.monotonic()
@@ -188,28 +191,37 @@ class Daemon:
         self._pump_scheduled = False
         if self._sim_active(time.monotonic()):
             return  # the next control step pumps
-        self._pump(time.perf_counter() + PUMP_BUDGET_S, 0)
-        if self._sample_waiting():
+        if self._pump(time.perf_counter() + PUMP_BUDGET_S, 0) and self._sample_waiting():
             self.behind_ground_work = True
         if self._inbox or self._outbox:
             self._schedule_pump()
 
     def after_step(self) -> None:
-        """Called by the sim stepper once a step's actuator reply is on the wire: the ground work of one step."""
+        """Called by the sim stepper once a step's actuator reply is on the wire: the ground work of one step.
+
+        Nothing starts while the next sample is waiting (samples back to back: the plant catching up after
+        we lost the CPU), except to make progress once the queues or the tick have waited PUMP_STARVE_S:
+        then PUMP_MIN_DATAGRAMS and one outbox message a step until a gap serves more, or the tick."""
         self._last_step = now = time.monotonic()
         deadline = time.perf_counter() + PUMP_BUDGET_S
-        self._pump_inbox(deadline, PUMP_MIN_DATAGRAMS)
-        if now >= self._next_tick:
+        starved = self._starved_since is not None and now - self._starved_since >= PUMP_STARVE_S
+        forced_in, forced_out = (PUMP_MIN_DATAGRAMS, 1) if starved else (0, 0)
+        served_in = self._pump_inbox(deadline, forced_in)
+        ticked = now >= self._next_tick and (now - self._next_tick >= PUMP_STARVE_S or not self._sample_waiting())
+        if ticked:
             self._tick_once(now)
-        self._pump_outbox(deadline, 1)
-        if self._sample_waiting():
+        served_out = self._pump_outbox(deadline, forced_out)
+        if not (self._inbox or self._outbox) or served_in > forced_in or served_out > forced_out:
+            self._starved_since = None  # empty, or a gap served more than the minimum
+        elif self._starved_since is None:
+            self._starved_since = now
+        if (served_in or served_out or ticked) and self._sample_waiting():
             self.behind_ground_work = True
 
-    def _pump(self, deadline: float, min_datagrams: int) -> None:
-        self._pump_inbox(deadline, min_datagrams)
-        self._pump_outbox(deadline, 0)
+    def _pump(self, deadline: float, min_datagrams: int) -> int:
+        return self._pump_inbox(deadline, min_datagrams) + self._pump_outbox(deadline, 0)
 
-    def _pump_inbox(self, deadline: float, min_datagrams: int) -> None:
+    def _pump_inbox(self, deadline: float, min_datagrams: int) -> int:
         inbox, n = self._inbox, 0
         while inbox and (n < min_datagrams or (time.perf_counter() < deadline and not self._sample_waiting())):
             name, data, addr = inbox.popleft()
@@ -219,12 +231,14 @@ class Daemon:
             except Exception:  # a handler bug must not take the link (or the daemon) down
                 self.links[name].reject("handler error")
                 log.exception("%s link: error handling a datagram from %s", name, addr)
+        return n
 
-    def _pump_outbox(self, deadline: float, min_messages: int) -> None:
+    def _pump_outbox(self, deadline: float, min_messages: int) -> int:
         outbox, n = self._outbox, 0
         while outbox and (n < min_messages or (time.perf_counter() < deadline and not self._sample_waiting())):
             self.broadcast(outbox.popleft())
             n += 1
+        return n
 
     def _on_gcs_datagram(self, name: str, data: bytes, addr: tuple[str, int]) -> None:
         link = self.links[name]

@@ -12,7 +12,10 @@ IMU sample sat in the daemon's socket before its step began (the kernel's
 receive time to the step: the queueing that load adds on the daemon's side,
 latency.json) and the SITL's round trip (HIL_SENSOR out to the answer back, queueing included,
 --stats-json), medians and p99; missed steps (SITL vs daemon step counts);
-clients that got heartbeats and a complete parameter list.
+clients that got heartbeats and a complete parameter list; and the steps
+whose IMU sample found the daemon busy with ground-link work (links.json
+steps_behind_ground_work), the scheduling figure the wall clock's p99 cannot
+give on a shared VM.
 """
 
 from __future__ import annotations
@@ -129,6 +132,7 @@ class LoadResult:
     sitl: dict[str, Any]
     daemon: dict[str, Any]
     altitude_end_m: float
+    links: dict[str, Any] = field(default_factory=dict)
 
     @property
     def steps_missed(self) -> int:
@@ -161,7 +165,8 @@ def flight(tmp: Path, clients: int, hover_s: float) -> LoadResult:
     finally:
         s.close()
     return LoadResult(stats, json.loads((tmp / "sitl.json").read_text()),
-                      json.loads((s.log_dir / "latency.json").read_text()), alt)
+                      json.loads((s.log_dir / "latency.json").read_text()), alt,
+                      json.loads((s.log_dir / "links.json").read_text()))
 
 
 def run(quick: bool = False, clients: int = 10) -> list[Row]:
@@ -182,6 +187,10 @@ def run(quick: bool = False, clients: int = 10) -> list[Row]:
         rows.append(Row(f"{what}, quiet", q[key_med], q[key_p99], "us"))
         rows.append(Row(f"{what}, {clients} GCS clients", lo[key_med], lo[key_p99], "us", "<= 1.2 x quiet",
                         f"x {lo[key_med] / q[key_med]:.2f} median, x {lo[key_p99] / q[key_p99]:.2f} p99"))
+    behind = "steps_behind_ground_work"
+    rows.append(Row("steps whose sample waited for ground work: quiet / loaded", quiet.links.get(behind, -1),
+                    loaded.links.get(behind, -1), "count", "~0 / ~0",
+                    f"of {quiet.daemon['steps']} / {loaded.daemon['steps']} steps"))
     rows.append(Row(f"{clients} GCS clients: held / steps missed", loaded.clients_held, loaded.steps_missed,
                     "count", f"{clients} / 0", f"altitude {loaded.altitude_end_m:.2f} m; resends "
                                                f"{loaded.sitl['resends']} (quiet {quiet.sitl['resends']})"))

@@ -111,7 +111,10 @@ def test_without_a_plant_ground_datagrams_are_handled_on_the_next_loop_pass(d: D
     asyncio.run(run())
 
 
-def test_a_flood_is_bounded_counted_and_still_served_while_a_sample_is_always_waiting(d: Daemon) -> None:
+def test_a_flood_is_bounded_counted_and_still_served_when_a_sample_is_always_waiting(
+        d: Daemon, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(daemon_mod, "PUMP_STARVE_S", 0.0)  # waited long enough at once
+
     async def run() -> None:
         d._sample_waiting = lambda: True  # type: ignore[method-assign]  # the worst case: a sample always queued
         d.after_step()
@@ -120,6 +123,9 @@ def test_a_flood_is_bounded_counted_and_still_served_while_a_sample_is_always_wa
         assert d._inbox_dropped == 10 and d.links["api"].reasons["input queue full"] == 10
         assert d._comm_counts()[0] == 10  # SYS_STATUS errors_comm
         d.after_step()
-        assert d.links["api"].received == daemon_mod.PUMP_MIN_DATAGRAMS  # some progress every step regardless
+        assert d.links["api"].received == 0  # the sample first
+        for _ in range(10):
+            d.after_step()
+        assert d.links["api"].received == 10 * daemon_mod.PUMP_MIN_DATAGRAMS  # then progress regardless
 
     asyncio.run(run())
