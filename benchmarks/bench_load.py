@@ -189,7 +189,7 @@ def run(quick: bool = False, clients: int = 10) -> list[Row]:
                         f"x {lo[key_med] / q[key_med]:.2f} median, x {lo[key_p99] / q[key_p99]:.2f} p99"))
     behind = "steps_behind_ground_work"
     rows.append(Row("steps whose sample waited for ground work: quiet / loaded", quiet.links.get(behind, -1),
-                    loaded.links.get(behind, -1), "count", "~0 / ~0",
+                    loaded.links.get(behind, -1), "count", "",
                     f"of {quiet.daemon['steps']} / {loaded.daemon['steps']} steps"))
     rows.append(Row(f"{clients} GCS clients: held / steps missed", loaded.clients_held, loaded.steps_missed,
                     "count", f"{clients} / 0", f"altitude {loaded.altitude_end_m:.2f} m; resends "
