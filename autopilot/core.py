@@ -98,7 +98,7 @@ class FlightCore:
         self.allocator = Allocator(self.vehicle)
         self._rate_input = RateInput(QUAT_IDENTITY, ZERO3, QUAT_IDENTITY, ZERO3, ZERO3)
         self._yaw_nm = 0.0
-        self.motors = MotorModel(self.motor_config, self.vehicle.rotor_thrust_max_n, self.vehicle.rotor_yaw_signs())
+        self.motors = MotorModel(self.motor_config, self.vehicle.rotor_thrust_max_n)
 
     def set_motor_config(self, cfg: MotorModelConfig) -> None:
         """New motor model parameters, keeping the modelled rotor speeds."""

@@ -60,12 +60,13 @@ class MotorModelConfig:
 
 
 class MotorModel:
-    __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n", "_yaw_signs",
+    __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n",
                  "_static_bounds", "_deadbeat", "_react_k", "_yaw_k", "_yaw_tau_min_s")
 
-    def __init__(self, cfg: MotorModelConfig, thrust_max_n: float, yaw_signs: Quad = (1.0, 1.0, -1.0, -1.0)) -> None:
+    """Rotors 1..4 in PX4's quad-X order and spin directions (the allocator's layout, which it checks)."""
+
+    def __init__(self, cfg: MotorModelConfig, thrust_max_n: float) -> None:
         self.cfg = cfg
-        self._yaw_signs = yaw_signs
         self._thrust_max_n = thrust_max_n
         self._speed: Quad = (0.0, 0.0, 0.0, 0.0)
         self._queue: deque[tuple[Quad, float]] = deque()
@@ -190,13 +191,14 @@ class MotorModel:
             react = 0.0
         else:
             # Lagging rotors move through the interval: mean of T_max m^2 along the way.
+            # (m^2 + m n + n^2) as m (m + n) + n^2: one product fewer.
             k3 = t / 3.0
-            thrusts = (k3 * (m1 * m1 + m1 * n1 + n1 * n1), k3 * (m2 * m2 + m2 * n2 + n2 * n2),
-                       k3 * (m3 * m3 + m3 * n3 + n3 * n3), k3 * (m4 * m4 + m4 * n4 + n4 * n4))
+            thrusts = (k3 * (m1 * (m1 + n1) + n1 * n1), k3 * (m2 * (m2 + n2) + n2 * n2),
+                       k3 * (m3 * (m3 + n3) + n3 * n3), k3 * (m4 * (m4 + n4) + n4 * n4))
             # The motor torque that spins a rotor up reacts on the body, along its drag
-            # torque's sign: J_r dOmega/dt, the plant's largest yaw transient.
-            s1, s2, s3, s4 = self._yaw_signs
-            react = self._react_k * (s1 * (n1 - m1) + s2 * (n2 - m2) + s3 * (n3 - m3) + s4 * (n4 - m4))
+            # torque's sign (+ for rotors 1 and 2, - for 3 and 4 in quad-X): J_r dOmega/dt,
+            # the plant's largest yaw transient.
+            react = self._react_k * (((n1 - m1) + (n2 - m2)) - ((n3 - m3) + (n4 - m4)))
         if self._queue:
             self._queue.append((thrusts, react))
             thrusts, react = self._queue.popleft()
