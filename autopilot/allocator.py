@@ -83,9 +83,10 @@ class Allocator:
         # Far beyond any rotor's reach either way; clamping first keeps the arithmetic finite.
         big = 1e6
         thrust_n = thrust_n if thrust_n < big else big
-        tx = tx if -big < tx < big else math.copysign(big, tx)
-        ty = ty if -big < ty < big else math.copysign(big, ty)
-        tz = tz if -big < tz < big else math.copysign(big, tz)
+        # (Unchained comparisons: CPython 3.11 specialises only those for floats.)
+        tx = tx if -big < tx and tx < big else math.copysign(big, tx)
+        ty = ty if -big < ty and ty < big else math.copysign(big, ty)
+        tz = tz if -big < tz and tz < big else math.copysign(big, tz)
         km, tmax = self._km, self._tmax
         lo, hi = bounds_n if bounds_n is not None else (self._lo0, self._hi0)
         l1, l2, l3, l4 = lo
@@ -135,10 +136,11 @@ class Allocator:
             c, saturated = (c_hi if c_hi > c_lo else c_lo), True
         # Yaw last: the largest fraction of it that keeps every rotor in range.
         # Rotors 1 and 2 take +ys, rotors 3 and 4 -ys.
-        ys = tz / (4.0 * km) if km > 0 else 0.0
+        ys = tz / (4.0 * km) if km > 0.0 else 0.0
         b1, b2, b3, b4 = c + r1, c + r2, c + r3, c + r4
         t1, t2, t3, t4 = b1 + ys, b2 + ys, b3 - ys, b4 - ys
-        if not (l1 <= t1 <= h1 and l2 <= t2 <= h2 and l3 <= t3 <= h3 and l4 <= t4 <= h4):
+        if not (l1 <= t1 and t1 <= h1 and l2 <= t2 and t2 <= h2 and l3 <= t3 and t3 <= h3 and l4 <= t4
+                and t4 <= h4):
             k = 1.0
             if ys > 0.0:  # 1 and 2 may pass their top, 3 and 4 their bottom
                 if t1 > h1:

@@ -120,7 +120,8 @@ class FlightCore:
     def step(self, imu: ImuInput, sp: Setpoint, dt_s: float) -> CoreOutput:
         g, a = imu.gyro_rad_s, imu.accel_m_s2
         # A sum is finite only when every term is (see frames.is_finite3): one check for six values.
-        if not (DT_MIN_S <= dt_s <= DT_MAX_S) or not math.isfinite(g[0] + g[1] + g[2] + a[0] + a[1] + a[2]):
+        # (Comparisons on the hot path are not chained: CPython 3.11 specialises only unchained ones.)
+        if not (DT_MIN_S <= dt_s and dt_s <= DT_MAX_S) or not math.isfinite(g[0] + g[1] + g[2] + a[0] + a[1] + a[2]):
             # A bad sample never reaches the estimator or the motors.
             est = self.estimator
             return CoreOutput(MOTORS_OFF, ZERO3, Allocation(MOTORS_OFF, 0.0, ZERO3, True), est.q, est.z_m,

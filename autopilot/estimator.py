@@ -94,8 +94,8 @@ class Estimator:
         a_norm = math.sqrt(ax * ax + ay * ay + az * az)
         gate = g.rate_gate_rad_s
         band = g.accel_trust_band_g
-        trusted = (-band < a_norm / g.gravity_m_s2 - 1.0 < band
-                   and gx * gx + gy * gy + gz * gz < gate * gate)
+        dev = a_norm / g.gravity_m_s2 - 1.0
+        trusted = -band < dev and dev < band and gx * gx + gy * gy + gz * gz < gate * gate
         self.accel_trusted = trusted
         # A thrust-only accelerometer cannot tell tilt from horizontal
         # acceleration; after a maneuver, the fade-in keeps the correction from

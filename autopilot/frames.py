@@ -170,7 +170,7 @@ def q_integrate(q: Quat, w_body: Vec3, dt_s: float) -> Quat:
     wx, wy, wz = w_body
     rx, ry, rz = wx * dt_s, wy * dt_s, wz * dt_s
     angle = math.sqrt(rx * rx + ry * ry + rz * rz)
-    if not 1e-9 <= angle < 1e6:
+    if not (1e-9 <= angle and angle < 1e6):  # unchained: CPython 3.11 specialises only those for floats
         return q_normalize(q_mul(q, q_exp((rx, ry, rz))))
     half = 0.5 * angle
     s = math.sin(half) / angle
@@ -184,7 +184,7 @@ def q_integrate(q: Quat, w_body: Vec3, dt_s: float) -> Quat:
     y = pw * ey - px * ez + py * ew + pz * ex
     z = pw * ez + px * ey - py * ex + pz * ew
     n2 = w * w + x * x + y * y + z * z
-    if 0.999999 < n2 < 1.000001:
+    if 0.999999 < n2 and n2 < 1.000001:
         k = 1.5 - 0.5 * n2
         return (w * k, x * k, y * k, z * k)
     return q_normalize((w, x, y, z))
