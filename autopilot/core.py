@@ -130,7 +130,7 @@ class FlightCore:
         est = self.estimator
         est.update(g, a, imu.baro_alt_m, dt_s)
         ref = self.reference
-        if sp.ref == _RATE:
+        if sp.ref is _RATE:  # members, so identity: an IntEnum == is a generic compare
             ref.rate_step(sp.rate_rad_s, sp.rate_dot_rad_s2, dt_s)
         else:
             ag = self.attitude_gains
@@ -143,10 +143,10 @@ class FlightCore:
         torque = self.controller.update(ri, dt_s)
         z_m, vz_m_s = est.z_m, est.vz_m_s
         kind = sp.thrust
-        if kind == _ALTITUDE:
+        if kind is _ALTITUDE:
             tilt_cos = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
             thrust = self.altitude.thrust_for_altitude(sp.z_sp_m, z_m, vz_m_s, tilt_cos, dt_s)
-        elif kind == _VELOCITY:
+        elif kind is _VELOCITY:
             tilt_cos = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
             thrust = self.altitude.thrust_for_velocity(sp.vz_sp_m_s, vz_m_s, tilt_cos, dt_s)
         else:

@@ -72,11 +72,14 @@ def observer_gains(order: int, bandwidth_rad_s: float, dt_s: float) -> tuple[flo
     return tuple(float(x) for x in l_cur)
 
 
+GAIN_CACHE_MAX = 16
+
+
 class Eso:
     """Three decoupled observers (roll, pitch, yaw) in plain floats."""
 
     __slots__ = ("_inertia", "_inv_j", "_gains", "_l", "_dt_s", "rate_hat", "_zs", "_zds", "_tau_input",
-                 "_horizon_s", "zeta_hat_nm")
+                 "_horizon_s", "zeta_hat_nm", "_gain_cache")
 
     def __init__(self, inertia_kg_m2: Vec3, gains: EsoGains) -> None:
         if gains.order not in (2, 3):
@@ -85,6 +88,9 @@ class Eso:
         self._inv_j = (1.0 / inertia_kg_m2[0], 1.0 / inertia_kg_m2[1], 1.0 / inertia_kg_m2[2])
         self._gains = gains
         self._dt_s = -1.0
+        # Gains per dt seen: a lossy link alternates between one and two sample periods, and
+        # Ackermann's formula (numpy) costs ~60 us, thirty control steps' worth of arithmetic.
+        self._gain_cache: dict[float, tuple[float, ...]] = {}
         self._l: tuple[float, ...] = (0.0, 0.0, 0.0)
         self._horizon_s = 0.0
         self.rate_hat: Vec3 = ZERO3
@@ -118,6 +124,7 @@ class Eso:
         if gains.order == 2:
             self._zds = [0.0, 0.0, 0.0]
         self._gains = gains
+        self._gain_cache = {}
         self._dt_s = -1.0
 
     def reset(self, rate_rad_s: Vec3, zeta_nm: Vec3 = ZERO3) -> None:
@@ -129,8 +136,13 @@ class Eso:
         self._tau_input = ZERO3
 
     def _retune(self, dt_s: float) -> None:
-        # Gains depend on dt; recomputed only when dt changes (not per step).
-        self._l = observer_gains(self._gains.order, self._gains.bandwidth_rad_s, dt_s)
+        # Gains depend on dt; looked up only when dt changes (not per step).
+        gains = self._gain_cache.get(dt_s)
+        if gains is None:
+            if len(self._gain_cache) >= GAIN_CACHE_MAX:
+                self._gain_cache.clear()  # dt all over the place: bounded memory, recompute
+            gains = self._gain_cache[dt_s] = observer_gains(self._gains.order, self._gains.bandwidth_rad_s, dt_s)
+        self._l = gains
         self._horizon_s = self._gains.predict_samples * dt_s if self._gains.order == 3 else 0.0
         self._dt_s = dt_s
 

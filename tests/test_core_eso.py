@@ -166,3 +166,13 @@ def test_order_3_predicts_the_disturbance_half_a_sample_ahead_for_control():
     ahead = eso.zeta_for_control_nm()[1] - eso.zeta_hat_nm[1]
     assert ahead == pytest.approx(0.5 * DT_S * eso.zeta_dot_hat_nm_s[1], rel=1e-12)
     assert eso.zeta_dot_hat_nm_s[1] == pytest.approx(2.0, rel=1e-6)
+
+
+def test_gains_for_a_dt_seen_before_are_the_same_as_computed_fresh_and_new_gains_clear_them():
+    eso = Eso(VEHICLE.inertia_kg_m2, EsoGains(bandwidth_rad_s=400.0, order=3))
+    for dt in (0.002, 0.004, 0.002, 0.006, 0.004):  # a lossy link: one, two, three sample periods
+        eso.update((0.0, 0.0, 0.0), dt)
+        assert eso._l == observer_gains(3, 400.0, dt)
+    eso.set_gains(EsoGains(bandwidth_rad_s=200.0, order=3))
+    eso.update((0.0, 0.0, 0.0), 0.002)
+    assert eso._l == observer_gains(3, 200.0, 0.002)  # not the 400 rad/s gains cached for this dt
