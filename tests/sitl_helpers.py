@@ -1,0 +1,163 @@
+"""Shared pieces of the `python -m sitl serve` process tests: a raw-socket controller, the SITL process, its fixture."""
+
+from __future__ import annotations
+
+import csv
+import os
+import re
+import select
+import socket
+import struct
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.vehicle import load_vehicle
+from sitl.rotors import hover_command
+from sitl.truth_log import COLUMNS
+
+REPO = Path(__file__).resolve().parent.parent
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+RECV_TIMEOUT_S = 5.0
+STARTUP_TIMEOUT_S = 60.0
+EXIT_TIMEOUT_S = 60.0
+RATE_HZ = 500
+STEP_US = 1_000_000 // RATE_HZ
+G = 9.81
+VEHICLE_FILE = REPO / "config" / "vehicle.yaml"
+NOISY_VEHICLE_FILE = REPO / "config" / "vehicle_noisy.yaml"
+HOVER = hover_command(load_vehicle(VEHICLE_FILE))
+OFF = (0.0, 0.0, 0.0, 0.0)
+EXPECTED_FIELDS = 0b1_1011_1111_1111  # accel, gyro, mag xyz; abs pressure; pressure alt; temperature
+
+
+def f32(x: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+def airborne_scenario(tmp_path: Path, altitude_m: float = 10.0, duration_s: float = 2.0) -> Path:
+    path = tmp_path / "airborne.yaml"
+    path.write_text(f"name: airborne\nduration_s: {duration_s}\nseed: 3\nvehicle: {VEHICLE_FILE}\n"
+                    f"controller_config: {REPO / 'config' / 'controller.yaml'}\n"
+                    f"start: {{airborne: true, altitude_m: {altitude_m}}}\n")
+    return path
+
+
+class Controller:
+    """The daemon's side of the sim link: a UDP socket, pymavlink to parse and encode."""
+
+    def __init__(self, port: int) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(RECV_TIMEOUT_S)
+        self.plant = ("127.0.0.1", port)
+        self.mav = mavlink.MAVLink(None, 1, 1)
+        self.parser = mavlink.MAVLink(None)
+        self.seen: Counter[str] = Counter()
+        self.truth: list[mavlink.MAVLink_message] = []
+
+    def send(self, data: bytes) -> None:
+        self.sock.sendto(data, self.plant)
+
+    def heartbeat(self) -> None:
+        self.send(bytes(self.mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0,
+                                                  mavlink.MAV_STATE_STANDBY).pack(self.mav)))
+
+    def next_sensor(self) -> mavlink.MAVLink_message:
+        while True:
+            data, _ = self.sock.recvfrom(4096)
+            for msg in self.parser.parse_buffer(data) or []:
+                kind = msg.get_type()
+                self.seen[kind] += 1
+                if kind == "HIL_STATE_QUATERNION":
+                    self.truth.append(msg)
+                elif kind == "HIL_SENSOR":
+                    return msg
+
+    def actuator(self, time_usec: int, motors, armed: bool = True) -> bytes:
+        mode = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0
+        msg = self.mav.hil_actuator_controls_encode(time_usec, [*motors] + [0.0] * 12, mode, 1)
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
+        return bytes(msg.pack(self.mav))
+
+    def answer(self, sensor, motors, armed: bool = True) -> None:
+        self.send(self.actuator(sensor.time_usec, motors, armed))
+
+    def fly(self, n_steps: int, command=lambda sensor: OFF, armed: bool = True, first=None) -> list:
+        """Answer HIL_SENSORs until ``n_steps`` distinct samples; resends are answered again (and deduplicated)."""
+        samples = [] if first is None else [first]
+        if first is not None:
+            self.answer(first, command(first), armed)
+        while len(samples) < n_steps:
+            s = self.next_sensor()
+            if not samples or s.time_usec != samples[-1].time_usec:
+                samples.append(s)
+            self.answer(s, command(s), armed)
+        return samples
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class Sitl:
+    def __init__(self, proc: subprocess.Popen, port: int, stderr_path: Path) -> None:
+        self.proc, self.port, self.stderr_path = proc, port, stderr_path
+        self.controllers: list[Controller] = []
+
+    def controller(self, heartbeat: bool = True) -> Controller:
+        ctl = Controller(self.port)
+        self.controllers.append(ctl)
+        if heartbeat:
+            ctl.heartbeat()
+        return ctl
+
+    def wait(self) -> int:
+        return self.proc.wait(timeout=EXIT_TIMEOUT_S)
+
+    def stderr(self) -> str:
+        return self.stderr_path.read_text()
+
+    def summary(self, key: str) -> int:
+        m = re.search(rf"{key} (\d+)", self.stderr())
+        assert m, self.stderr()
+        return int(m[1])
+
+
+@pytest.fixture
+def sitl(tmp_path):
+    """Start ``python -m sitl serve --port 0 --speed 0 ARGS``; every process is killed at the end."""
+    started: list[Sitl] = []
+
+    def start(*args: str) -> Sitl:
+        err_path = tmp_path / f"sitl{len(started)}.stderr"
+        with open(err_path, "w") as err:
+            proc = subprocess.Popen([sys.executable, "-m", "sitl", "serve", "--port", "0", "--speed", "0", *args],
+                                    cwd=REPO, env=ENV, stdout=subprocess.PIPE, stderr=err, text=True)
+        s = Sitl(proc, 0, err_path)
+        started.append(s)
+        ready, _, _ = select.select([proc.stdout], [], [], STARTUP_TIMEOUT_S)
+        line = proc.stdout.readline() if ready else ""
+        m = re.fullmatch(r"SITL listening on 127\.0\.0\.1:(\d+)\n", line)
+        assert m, f"no port line, got {line!r}; stderr:\n{err_path.read_text()}"
+        s.port = int(m[1])
+        return s
+
+    yield start
+    for s in started:
+        for ctl in s.controllers:
+            ctl.close()
+        if s.proc.poll() is None:
+            s.proc.kill()
+        s.proc.wait(timeout=EXIT_TIMEOUT_S)
+        s.proc.stdout.close()
+
+
+def read_log(path: Path) -> list[dict[str, float]]:
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        assert tuple(reader.fieldnames) == COLUMNS
+        return [{k: float(v) for k, v in row.items()} for row in reader]
