@@ -154,14 +154,14 @@ class FlightCore:
         motors = self.motors
         lead = sp.airmode
         if sp.motors_on:
-            lo, hi, yaw_alpha = motors.plan(dt_s, lead)
+            bounds, yaw_alpha = motors.plan(dt_s, lead)
             # Yaw is not led: a rotor's spin-up reaction torque (J_r dOmega/dt) is
             # tens of times its drag torque, so a one-step lead on the yaw split
             # turns the yaw loop into a two-sample limit cycle. The yaw share is
             # slowed so drag plus reaction deliver what the law asks
             # (autopilot/motor_model.py, yaw_share_alpha).
             self._yaw_nm += yaw_alpha * (torque[2] - self._yaw_nm)
-            alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm), (lo, hi), lead)
+            alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm), bounds, lead)
         else:
             alloc = Allocation(MOTORS_OFF, 0.0, ZERO3, False)
         # No lead near the ground (airmode off): from stopped rotors a one-step lead

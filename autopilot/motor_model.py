@@ -120,9 +120,9 @@ class MotorModel:
         t = self._thrust_max_n
         return tuple(t * (a * a + a * b + b * b) / 3.0 for a, b in zip(start, end))  # type: ignore[return-value]
 
-    def plan(self, dt_s: float, lead: bool = True) -> tuple[Quad, Quad, float]:
+    def plan(self, dt_s: float, lead: bool = True) -> tuple[tuple[Quad, Quad], float]:
         """What the allocator may plan with over the next interval, in one call per step:
-        (lo, hi) = ``reachable_thrust_n`` and the yaw share's ``yaw_share_alpha``."""
+        ((lo, hi) = ``reachable_thrust_n``, the yaw share's ``yaw_share_alpha``)."""
         if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
         m1, m2, m3, m4 = self._speed
@@ -138,15 +138,14 @@ class MotorModel:
         # Only a one-step (deadbeat) lead lands exactly where the allocator plans;
         # a partial lead or none gets the static limits.
         if not (self._deadbeat and lead):
-            lo, hi = self._static_bounds
-            return lo, hi, yaw_alpha
+            return self._static_bounds, yaw_alpha
         t = self._thrust_max_n
         a = self._alpha
         b = 1.0 - a
         m1, m2, m3, m4 = m1 * b, m2 * b, m3 * b, m4 * b
         lo = (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))
         m1, m2, m3, m4 = m1 + a, m2 + a, m3 + a, m4 + a
-        return lo, (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4)), yaw_alpha
+        return (lo, (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))), yaw_alpha
 
     def yaw_share_alpha(self, dt_s: float) -> float:
         """Per-step factor of the low-pass the allocator's yaw share goes through (1 = none).
@@ -155,7 +154,7 @@ class MotorModel:
         least tau_m when the command is led (the yaw share is never led); none for
         instant rotors, which have no spin-up reaction in this model either.
         """
-        return self.plan(dt_s)[2]
+        return self.plan(dt_s)[1]
 
     def reachable_thrust_n(self, dt_s: float, lead: bool = True) -> tuple[Quad, Quad]:
         """Per-rotor thrust range the rotors can reach by the end of the next interval.
@@ -163,8 +162,7 @@ class MotorModel:
         With lead compensation the allocator plans within it, so torque is
         prioritised over collective against the lag too, not only the limits.
         """
-        lo, hi, _ = self.plan(dt_s, lead)
-        return lo, hi
+        return self.plan(dt_s, lead)[0]
 
     def command(self, target_frac: Quad, dt_s: float, lead: bool = True) -> tuple[Quad, Quad, float]:
         """Motor command to send, and over the interval the rotors act next: their mean
