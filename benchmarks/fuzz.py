@@ -180,7 +180,15 @@ def run(n: int, tmp: Path, seed: int = 1, rate_hz: float = 2000.0, speed: float 
               and m.custom_mode >> 24 == LOITER_SUB, types="HEARTBEAT")
         sender = Sender(daemon_ports(daemon.stderr()), n, rate_hz, seed, r)
         sender.start()
-        sender.third.wait(120)
+        # Read the vehicle while the first third goes out: a GCS socket left unread fills, and the
+        # flip's COMMAND_ACK would then land on a full buffer and be dropped by the kernel.
+        deadline = time.monotonic() + 120.0
+        while not sender.third.is_set() and time.monotonic() < deadline:
+            try:
+                g.recv(None, timeout_s=0.2, cond=lambda m: False)
+            except AssertionError:
+                pass
+            g.heartbeat()
         assert g.command(FLIP_CMD, 1, 2).result == M.MAV_RESULT_ACCEPTED, g.statustexts
         _wait(g, "FLIP: complete", lambda m: "FLIP: complete" in m.text or "Disarmed" in m.text, types="STATUSTEXT")
         r.flip_complete = any("FLIP: complete" in s for s in g.statustexts)

@@ -23,6 +23,7 @@ from pymavlink import mavutil
 REPO = Path(__file__).resolve().parent.parent
 SCENARIOS = REPO / "config" / "scenarios"
 TIMEOUT_S = 30.0
+RCVBUF_BYTES = 4 << 20
 
 
 def env() -> dict[str, str]:
@@ -117,6 +118,9 @@ class Gcs:
         self.port = port
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255,
                                                source_component=190, dialect="common")
+        # A test busy elsewhere (a barrage thread holding the GIL) reads late; the kernel's default ~200 KB
+        # then fills and drops what comes next, a COMMAND_ACK among it. Ask for more (capped by rmem_max).
+        self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
         self.statustexts: list[str] = []
 
     def recv(self, types: str | list[str] | None = None, timeout_s: float = TIMEOUT_S,
