@@ -145,8 +145,25 @@ def test_onboard_flip_with_the_same_seed_gives_bit_identical_truth_logs(
     assert sa == sb, f"armed flights differ from row {differ} of {len(sa)} / {len(sb)}"
 
 
+STREAM_STARVED_MS = 50.0  # a setpoint gap this long in the GCS's own log: the GCS lost the CPU
+STREAM_ATTEMPTS = 3
+
+
+def gcs_starved(f: Flight) -> bool:
+    """Did the ground station report its own stream stalling (it was not scheduled, on this shared VM)?"""
+    return any(float(ms) >= STREAM_STARVED_MS for ms in re.findall(r"setpoint stream stalled (\d+) ms", f.gcs.stderr))
+
+
 def test_streamed_double_pitch_flip_rotates_720_deg_and_lands(tmp_path: Path) -> None:
-    f = fly(tmp_path, "--axis", "pitch", "--turns", "2", "--stream", speed=1.0)
+    # Streamed by the wall clock: a GCS starved of the CPU for 100 ms holds a stale w_d that long, which is
+    # not what this test measures. Such a flight (told by the GCS's own log line) is flown again; the
+    # last one is judged whatever happened.
+    for attempt in range(STREAM_ATTEMPTS):
+        run_dir = tmp_path / f"try{attempt}"
+        run_dir.mkdir()
+        f = fly(run_dir, "--axis", "pitch", "--turns", "2", "--stream", speed=1.0)
+        if not gcs_starved(f):
+            break
     check_flight(f, WY, 720.0, 20.0)
     assert "Mode OFFBOARD" in f.gcs.stderr
 
