@@ -408,7 +408,7 @@ class Daemon:
             except OSError as exc:
                 log.error("could not save parameters: %s", exc)
         if self.stepper is not None:
-            self.stepper.write_stats(self.cfg.log_dir / "latency.json")
+            self.stepper.write_stats(self.cfg.log_dir / "latency.json", self.cfg.log_dir / "step_timing.csv")
         write_link_stats(self, self.cfg.log_dir / "links.json")
         self.flush_logs()
         for link in self.links.values():

@@ -12,13 +12,12 @@ and the last valid motor command is held for that step (zero when disarmed).
 from __future__ import annotations
 
 import fcntl
-import json
 import logging
 import math
 import struct
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from autopilot import mavlink_fast
 from autopilot.commander import Commander
@@ -27,6 +26,7 @@ from autopilot.flight_log import FlightLog
 from autopilot.imu_watch import ImuWatch, Verdict
 from autopilot.gcs_handler import COMPONENT_ID, SYSTEM_ID
 from autopilot.link import MavLink, UdpTransport
+from autopilot.step_timing import NO_WAIT, StepTimes
 
 if TYPE_CHECKING:
     from autopilot.daemon import Daemon
@@ -37,7 +37,6 @@ ABS_PRESSURE_BIT = 1 << 9
 ARMED_FLAG = 128
 CUSTOM_MODE_FLAG = 1
 LOCKSTEP_FLAG = 1
-MAX_LATENCY_SAMPLES = 200_000
 SIOCGSTAMPNS = 0x8907  # Linux: kernel receive time of the last datagram read from a socket
 ZERO_CONTROLS = (0.0,) * 16
 
@@ -59,8 +58,7 @@ class SimStepper:
         self.transport: UdpTransport | None = None
         self.peer: tuple[str, int] | None = None
         self.steps = 0
-        self.latency_ns: list[int] = []
-        self.wait_ns: list[int] = []  # kernel arrival of the sample to the start of its step
+        self.times = StepTimes()
         self._fd: int | None = None
         self._seq = 0
         self._last_motors = (0.0, 0.0, 0.0, 0.0)
@@ -99,29 +97,30 @@ class SimStepper:
             self.link.reject("out-of-order HIL_SENSOR")
             return
         self._last_time_usec = hs.time_usec
-        if self.daemon.behind_ground_work:
+        behind = self.daemon.behind_ground_work
+        if behind:
             self.daemon.behind_ground_work = False
             self.daemon.steps_behind_ground_work += 1
-        if len(self.wait_ns) < MAX_LATENCY_SAMPLES:
-            self._record_wait(time.time_ns() - (time.perf_counter_ns() - t0))
-        self.step(hs, addr, t0)
+        wait = NO_WAIT if self.times.full else self._wait_ns(time.time_ns() - (time.perf_counter_ns() - t0))
+        self.step(hs, addr, t0, wait, behind)
 
-    def _record_wait(self, t0_wall_ns: int) -> None:
+    def _wait_ns(self, t0_wall_ns: int) -> int:
         """How long the sample sat in our socket before its step began: the queueing that load adds."""
         if self._fd is None:
             sock = self.transport.transport.get_extra_info("socket") if self.transport and self.transport.transport \
                 else None
             self._fd = sock.fileno() if sock is not None else -1
         if self._fd < 0:
-            return
+            return NO_WAIT
         try:
             sec, nsec = struct.unpack("qq", fcntl.ioctl(self._fd, SIOCGSTAMPNS, bytes(16)))
         except OSError:
             self._fd = -1  # not Linux, or no timestamp: no figure
-            return
-        self.wait_ns.append(max(0, t0_wall_ns - (sec * 1_000_000_000 + nsec)))
+            return NO_WAIT
+        return max(0, t0_wall_ns - (sec * 1_000_000_000 + nsec))
 
-    def step(self, hs: mavlink_fast.HilSensor, addr: tuple[str, int], t0_ns: int = 0) -> None:
+    def step(self, hs: mavlink_fast.HilSensor, addr: tuple[str, int], t0_ns: int = 0, wait_ns: int = NO_WAIT,
+             behind: bool = False) -> None:
         self.daemon.apply_params_if_changed()
         c = self.cmd
         imu = ImuInput(hs.gyro, hs.acc, baro_altitude_m(hs))
@@ -142,9 +141,9 @@ class SimStepper:
         self._last_frame = frame
         if self.transport is not None:
             self.transport.send_bytes(frame, addr)
-        if t0_ns and len(self.latency_ns) < MAX_LATENCY_SAMPLES:
+        if t0_ns:
             # IMU-in to actuator-out: the logging below happens after the answer is on the wire.
-            self.latency_ns.append(time.perf_counter_ns() - t0_ns)
+            self.times.record(t0_ns, time.perf_counter_ns() - t0_ns, wait_ns, behind)
         self.steps += 1
         ref = c.core.reference
         phase = float(c.flip_phase) if c.flip_phase is not None else -1.0
@@ -152,7 +151,9 @@ class SimStepper:
                                 *hs.gyro, *ref.rate_d_rad_s, *out.q_est, *ref.q_d, *out.zeta_hat_nm,
                                 *out.torque_cmd_nm, *out.allocation.torque_nm, *motors, out.z_m, out.vz_m_s,
                                 out.allocation.thrust_n))
+        t_ground = time.perf_counter_ns()
         self.daemon.after_step()  # the ground links' work, in the gap before the next sample
+        self.times.record_ground(time.perf_counter_ns() - t_ground)
 
     def motors_off(self) -> None:
         """Shutdown: tell the plant the motors are stopped and we are disarmed."""
@@ -162,15 +163,6 @@ class SimStepper:
                                                           LOCKSTEP_FLAG)
         self.transport.send_bytes(frame, self.peer)
 
-    def write_stats(self, path: Path) -> None:
-        lat = sorted(self.latency_ns)
-        stats: dict[str, Any] = {"steps": self.steps, "samples": len(lat), "duplicates": self.duplicates}
-        if lat:
-            stats.update(median_us=lat[len(lat) // 2] / 1000.0, p99_us=lat[int(len(lat) * 0.99)] / 1000.0)
-        wait = sorted(self.wait_ns[1:])  # the first reading is when timestamping was switched on
-        if wait:
-            stats.update(wait_median_us=wait[len(wait) // 2] / 1000.0, wait_p99_us=wait[int(len(wait) * 0.99)] / 1000.0)
-        try:
-            path.write_text(json.dumps(stats))
-        except OSError as exc:
-            log.error("could not write %s: %s", path, exc)
+    def write_stats(self, json_path: Path, csv_path: Path) -> None:
+        """latency.json and step_timing.csv (autopilot/step_timing.py)."""
+        self.times.write(json_path, csv_path, {"steps": self.steps, "duplicates": self.duplicates})

@@ -1,8 +1,8 @@
 """Ten ground stations at once: the control loop's step time and latency, quiet vs loaded (``make bench``).
 
 SITL in lockstep at --speed 1 (500 Hz of wall time, as deployed) + daemon +
-the test's pymavlink GCS: arm, take off to 3 m, then hover ``hover_s``
-either quiet or with ``clients`` extra ground stations (half on the GCS link,
+the test's pymavlink GCS: arm, take off to 3 m, hover ``quiet_s`` quiet, then
+hover ``hover_s`` with ``clients`` extra ground stations (half on the GCS link,
 half on the API link), each sending heartbeats at 1 Hz, SET_ATTITUDE_TARGET
 at 50 Hz, a PARAM_REQUEST_LIST at the start and every 5 s, and
 SET_MESSAGE_INTERVAL requests (ATTITUDE at 50 Hz, ATTITUDE_QUATERNION at
@@ -16,6 +16,13 @@ clients that got heartbeats and a complete parameter list; and the steps
 whose IMU sample found the daemon busy with ground-link work (links.json
 steps_behind_ground_work), the scheduling figure the wall clock's p99 cannot
 give on a shared VM.
+
+Quiet and loaded are two windows of the same flight, split by the per-step
+records (the daemon's step_timing.csv, the SITL's --rtt-csv, both stamped on
+CLOCK_MONOTONIC), and ``run`` pools several such flights. Comparing two
+separate flights compared two process placements and two moments of the
+VM: between back-to-back quiet flights the daemon's median step moved
+x0.5-2 and the round-trip p99 x0.5-5, more than ten clients move either.
 """
 
 from __future__ import annotations
@@ -127,12 +134,28 @@ async def run_clients(ports: dict[str, int], n: int, duration_s: float) -> list[
 
 
 @dataclass
+class Window:
+    """A stretch of one flight on CLOCK_MONOTONIC (time.monotonic), and what was recorded in it."""
+    t0_s: float
+    t1_s: float
+    step_us: list[float] = field(default_factory=list)
+    wait_us: list[float] = field(default_factory=list)
+    behind: int = 0
+    rtt_us: list[float] = field(default_factory=list)
+
+    def takes(self, t: float) -> bool:
+        return self.t0_s <= t < self.t1_s
+
+
+@dataclass
 class LoadResult:
     clients: list[ClientStats]
     sitl: dict[str, Any]
     daemon: dict[str, Any]
     altitude_end_m: float
     links: dict[str, Any] = field(default_factory=dict)
+    quiet: Window | None = None
+    loaded: Window | None = None
 
     @property
     def steps_missed(self) -> int:
@@ -143,8 +166,26 @@ class LoadResult:
         return sum(c.heartbeats > 0 and c.param_list_complete for c in self.clients)
 
 
-def flight(tmp: Path, clients: int, hover_s: float) -> LoadResult:
-    s = harness.Stack(tmp, speed=1.0, sitl_extra=["--stats-json", str(tmp / "sitl.json")])
+def _fill(windows: list[Window], step_csv: Path, rtt_csv: Path) -> None:
+    for line in step_csv.read_text().splitlines()[1:]:
+        t, step, wait, behind, _ground = line.split(",")
+        for w in windows:
+            if w.takes(float(t)):
+                w.step_us.append(float(step))
+                if wait:
+                    w.wait_us.append(float(wait))
+                w.behind += behind == "1"
+    for line in rtt_csv.read_text().splitlines()[1:]:
+        t, rtt = line.split(",")
+        for w in windows:
+            if w.takes(float(t)):
+                w.rtt_us.append(float(rtt))
+
+
+def flight(tmp: Path, clients: int, hover_s: float, quiet_s: float = 0.0) -> LoadResult:
+    """One flight: ``quiet_s`` of hover alone, then ``hover_s`` with ``clients`` ground stations (or alone)."""
+    s = harness.Stack(tmp, speed=1.0, sitl_extra=["--stats-json", str(tmp / "sitl.json"),
+                                                  "--rtt-csv", str(tmp / "rtt.csv")])
     try:
         g = s.gcs
         g.wait_vehicle()
@@ -154,46 +195,65 @@ def flight(tmp: Path, clients: int, hover_s: float) -> LoadResult:
         m = re.search(r"local ports sim \d+ gcs (\d+) api (\d+)", s.daemon.stderr())
         assert m, s.daemon.stderr()
         ports = {"gcs": int(m[1]), "api": int(m[2])}
+        t0 = time.monotonic()
+        time.sleep(quiet_s)
+        quiet = Window(t0, time.monotonic())
         if clients:
             stats = asyncio.run(run_clients(ports, clients, hover_s))
+            loaded = Window(quiet.t1_s, quiet.t1_s + hover_s)  # not the second after, when they are gone
         else:
-            stats = []
+            stats, loaded = [], None
             time.sleep(hover_s + 1.0)
+            quiet.t1_s = time.monotonic()
         g.heartbeat()
         alt = -g.recv("LOCAL_POSITION_NED", cond=lambda m: True).z
         s.sitl.stop()  # the plant first: the daemon's shutdown "motors off" frame would step it once more
     finally:
         s.close()
+    windows = [quiet] + ([loaded] if loaded is not None else [])
+    _fill(windows, s.log_dir / "step_timing.csv", tmp / "rtt.csv")
     return LoadResult(stats, json.loads((tmp / "sitl.json").read_text()),
                       json.loads((s.log_dir / "latency.json").read_text()), alt,
-                      json.loads((s.log_dir / "links.json").read_text()))
+                      json.loads((s.log_dir / "links.json").read_text()),
+                      quiet if quiet_s > 0.0 or not clients else None, loaded)
+
+
+def _median_p99(xs: list[float]) -> tuple[float, float]:
+    v = sorted(xs)
+    return (v[len(v) // 2], v[int(len(v) * 0.99)]) if v else (float("nan"), float("nan"))
 
 
 def run(quick: bool = False, clients: int = 10) -> list[Row]:
-    hover_s = 4.0 if quick else 10.0
+    window_s, flights = (3.0, 2) if quick else (5.0, 4)
+    results = []
     with tempfile.TemporaryDirectory(prefix="bench_load_") as d:
-        (Path(d) / "quiet").mkdir()
-        (Path(d) / "loaded").mkdir()
-        quiet = flight(Path(d) / "quiet", 0, hover_s)
-        loaded = flight(Path(d) / "loaded", clients, hover_s)
+        for k in range(flights):
+            (Path(d) / str(k)).mkdir()
+            results.append(flight(Path(d) / str(k), clients, window_s, quiet_s=window_s))
+    quiet = [r.quiet for r in results if r.quiet is not None]
+    loaded = [r.loaded for r in results if r.loaded is not None]
     rows = []
-    for what, key_med, key_p99, src in (("daemon step (IMU-in -> actuator-out)", "median_us", "p99_us", "daemon"),
-                                        ("IMU sample wait in the daemon (kernel -> step)", "wait_median_us",
-                                         "wait_p99_us", "daemon"),
-                                        ("SITL round trip (queueing included)", "rtt_median_us", "rtt_p99_us", "sitl")):
-        q, lo = getattr(quiet, src), getattr(loaded, src)
-        if key_med not in q or key_med not in lo:
+    for what, attr in (("daemon step (IMU-in -> actuator-out)", "step_us"),
+                       ("IMU sample wait in the daemon (kernel -> step)", "wait_us"),
+                       ("SITL round trip (queueing included)", "rtt_us")):
+        q = _median_p99([x for w in quiet for x in getattr(w, attr)])
+        lo = _median_p99([x for w in loaded for x in getattr(w, attr)])
+        if q[0] != q[0] or lo[0] != lo[0]:
             continue  # no kernel receive timestamps on this OS
-        rows.append(Row(f"{what}, quiet", q[key_med], q[key_p99], "us"))
-        rows.append(Row(f"{what}, {clients} GCS clients", lo[key_med], lo[key_p99], "us", "<= 1.2 x quiet",
-                        f"x {lo[key_med] / q[key_med]:.2f} median, x {lo[key_p99] / q[key_p99]:.2f} p99"))
-    behind = "steps_behind_ground_work"
-    rows.append(Row("steps whose sample waited for ground work: quiet / loaded", quiet.links.get(behind, -1),
-                    loaded.links.get(behind, -1), "count", "",
-                    f"of {quiet.daemon['steps']} / {loaded.daemon['steps']} steps"))
-    rows.append(Row(f"{clients} GCS clients: held / steps missed", loaded.clients_held, loaded.steps_missed,
-                    "count", f"{clients} / 0", f"altitude {loaded.altitude_end_m:.2f} m; resends "
-                                               f"{loaded.sitl['resends']} (quiet {quiet.sitl['resends']})"))
+        per_flight = [_median_p99(getattr(wl, attr))[1] / _median_p99(getattr(wq, attr))[1]
+                      for wq, wl in zip(quiet, loaded)]
+        rows.append(Row(f"{what}, quiet", q[0], q[1], "us"))
+        rows.append(Row(f"{what}, {clients} GCS clients", lo[0], lo[1], "us", "<= 1.2 x quiet",
+                        f"x {lo[0] / q[0]:.2f} median, x {lo[1] / q[1]:.2f} p99 (flights x "
+                        f"{min(per_flight):.2f}-{max(per_flight):.2f})"))
+    n_q, n_l = sum(len(w.step_us) for w in quiet), sum(len(w.step_us) for w in loaded)
+    rows.append(Row("steps whose sample waited for ground work: quiet / loaded", sum(w.behind for w in quiet),
+                    sum(w.behind for w in loaded), "count", "", f"of {n_q} / {n_l} steps, {flights} flights"))
+    held = sum(r.clients_held for r in results)
+    rows.append(Row(f"{clients} GCS clients: held / steps missed", held / flights,
+                    sum(r.steps_missed for r in results), "count", f"{clients} / 0",
+                    f"altitude {min(r.altitude_end_m for r in results):.2f}-"
+                    f"{max(r.altitude_end_m for r in results):.2f} m; resends {sum(r.sitl['resends'] for r in results)}"))
     return rows
 
 

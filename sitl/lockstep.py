@@ -86,7 +86,7 @@ class _Lockstep:
         srv, truth = self.server, self.truth
         sim, codec, stats, sock = srv.sim, srv.codec, srv.stats, srv.sock
         recv, classify, clock = sock.recvfrom, codec.classify, time.monotonic
-        rtt = srv.rtt_ns
+        rtt, rtt_tx = srv.rtt_ns, srv.rtt_tx_s
         sock.settimeout(RESEND_AFTER_S)
         speed = srv.cfg.speed
         wall_per_step = sim.dt_s / speed if speed > 0.0 else 0.0
@@ -126,6 +126,7 @@ class _Lockstep:
                             continue
                         if resends == 0 and len(rtt) < _MAX_RTT_SAMPLES:
                             rtt.append(int((now - last_tx) * 1e9))
+                            rtt_tx.append(last_tx)
                         motors, armed, bad = motors_from(act)
                         if bad:
                             stats.non_finite_commands += 1

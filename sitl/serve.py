@@ -31,7 +31,8 @@ only.
 
 ``--stats-json`` writes the counters and, in lockstep, the round trip from
 each HIL_SENSOR sent to the HIL_ACTUATOR_CONTROLS that answers it
-(sitl/serve_stats.py).
+(sitl/serve_stats.py); ``--rtt-csv`` lists every such round trip with its
+send time on CLOCK_MONOTONIC, so a benchmark can split a run into phases.
 
 This module owns the lifecycle (bind, announce, wait for the peer, run a
 loop, report), the socket, the peer, the heartbeat and the plant step the
@@ -82,6 +83,7 @@ class PlantServer:
         self.truth_every = max(1, round(rate / cfg.truth_hz)) if cfg.truth_hz > 0.0 else 0
         self.next_heartbeat_s = 0.0
         self.rtt_ns: list[int] = []
+        self.rtt_tx_s: list[float] = []  # when each measured sample was sent (time.monotonic)
         imp = self.cfg.impairment
         hold_s = 1.5 / rate
         wall = imp.active and not self.cfg.lockstep
@@ -138,6 +140,12 @@ class PlantServer:
                 self.cfg.stats_json.write_text(json.dumps(out))
             except OSError as exc:
                 log.error("could not write %s: %s", self.cfg.stats_json, exc)
+        if self.cfg.rtt_csv is not None:
+            rows = "".join(f"{t:.6f},{r / 1000.0:.1f}\n" for t, r in zip(self.rtt_tx_s, self.rtt_ns))
+            try:
+                self.cfg.rtt_csv.write_text("mono_s,rtt_us\n" + rows)
+            except OSError as exc:
+                log.error("could not write %s: %s", self.cfg.rtt_csv, exc)
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         if self.stop_requested:

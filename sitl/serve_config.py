@@ -40,6 +40,7 @@ class ServeConfig:
     host: str = HOST
     impairment: Impairment = Impairment()  # wall clock with --no-lockstep, else simulated time: sitl/lossy_link.py
     stats_json: Path | None = None  # counters and round-trip latency written here at exit
+    rtt_csv: Path | None = None  # every lockstep round trip, for splitting a run into phases
 
 
 def _number(text: str) -> float:
@@ -111,6 +112,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--truth-hz", type=non_negative_float, default=50.0,
                    help="HIL_STATE_QUATERNION rate, Hz (0 = off; >= rate = every step)")
     p.add_argument("--stats-json", type=Path, default=None, help="write counters and round-trip latency here at exit")
+    p.add_argument("--rtt-csv", type=Path, default=None,
+                   help="lockstep: write every round trip here at exit (CLOCK_MONOTONIC send time s, round trip us)")
     g = p.add_argument_group("link impairments (both directions unless noted; seeded): on the wall clock with "
                              "--no-lockstep, else in simulated time from the first armed command on")
     g.add_argument("--loss", type=probability, default=0.0, help="probability a datagram is lost")
@@ -140,7 +143,7 @@ def from_args(args: argparse.Namespace) -> ServeConfig:
     return ServeConfig(port=args.port, scenario=args.scenario, vehicle=args.vehicle, seed=args.seed,
                        speed=args.speed, duration_s=args.duration, truth_log=args.truth_log,
                        rate_hz=args.rate, lockstep=args.lockstep, truth_hz=args.truth_hz, impairment=imp,
-                       stats_json=args.stats_json)
+                       stats_json=args.stats_json, rtt_csv=args.rtt_csv)
 
 
 def check(cfg: ServeConfig) -> ServeConfig:

@@ -7,9 +7,11 @@ with a generous timeout; nothing is asserted on wall time.
 
 from __future__ import annotations
 
+import json
 import math
 import random
 import signal
+import time
 
 import pytest
 
@@ -53,6 +55,24 @@ def test_airborne_hover_command_holds_altitude(sitl, tmp_path):
     assert len(rows) == 2 * RATE_HZ
     assert rows[-1]["z"] == pytest.approx(-10.0, abs=1e-3) and rows[-1]["on_ground"] == 0
     assert rows[-1]["m1"] == f32(HOVER)
+
+
+def test_rtt_csv_lists_every_lockstep_round_trip_on_the_monotonic_clock(sitl, tmp_path):
+    before = time.monotonic()
+    s = sitl("--scenario", str(airborne_scenario(tmp_path, duration_s=1.0)), "--rtt-csv", str(tmp_path / "rtt.csv"),
+             "--stats-json", str(tmp_path / "stats.json"))
+    s.controller().fly(RATE_HZ, command=lambda _: (HOVER,) * 4)
+    assert s.wait() == 0
+    after = time.monotonic()
+    lines = (tmp_path / "rtt.csv").read_text().splitlines()
+    assert lines[0] == "mono_s,rtt_us"
+    rows = [tuple(map(float, line.split(","))) for line in lines[1:]]
+    stats = json.loads((tmp_path / "stats.json").read_text())
+    assert len(rows) == stats["rtt_samples"] == RATE_HZ  # one per answered sample
+    sent = [t for t, _ in rows]
+    assert sent == sorted(sent) and before < sent[0] and sent[-1] < after  # this process's clock: comparable
+    rtts = sorted(r for _, r in rows)
+    assert rtts[0] > 0.0 and rtts[len(rtts) // 2] == pytest.approx(stats["rtt_median_us"], abs=0.1)
 
 
 def test_same_seed_gives_a_byte_identical_truth_log_and_another_seed_does_not(sitl, tmp_path):
