@@ -8,15 +8,15 @@ links.json written). Signal handlers only set a flag; a second signal
 forces exit.
 
 Ground traffic never stands between an IMU sample and its answer: a GCS or
-API datagram is only queued when it arrives (the inbox), and the inbox, the
-telemetry tick and the outbox of bulk replies (parameter lists) run right
-after a control step has sent its actuator reply, in the gap before the next
-sample, within PUMP_BUDGET_S and not starting while a sample is waiting
-(unless the queues have waited PUMP_STARVE_S: then PUMP_MIN_DATAGRAMS a
-step, so neither side starves the other; past INBOX_MAX a flood is dropped
-and counted). Without a plant
-stepping the loop (no SITL, or it went quiet for SIM_IDLE_S) the same work
-runs from the event loop: a timer for the tick, a callback for the queues.
+API datagram is only queued when it arrives, and the queued datagrams, the
+telemetry the tick finds due and parameter lists are served right after a
+control step has sent its actuator reply, in the gap before the next sample,
+within PUMP_BUDGET_S, a message at a time and not starting while a sample is
+waiting (unless the queues have waited PUMP_STARVE_S: then
+PUMP_MIN_DATAGRAMS a step, so neither side starves the other). The queues
+and their bounds are autopilot/ground_pump.py. Without a plant stepping the
+loop (no SITL, or it went quiet for SIM_IDLE_S) the same work runs from the
+event loop: a timer for the tick, a callback for the queues.
 
 Hostile peers: each datagram is parsed on its own, garbage counted (link.py);
 a signing key or system-id allow-list gates state changes (signing.py); a
@@ -28,10 +28,10 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import os
 import select
 import signal
 import time
-from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,7 +42,8 @@ from autopilot.commander import Commander
 from autopilot.commander_config import altitude_gains, commander_config, controller_config, controller_kind
 from autopilot.controller_config import ControllerConfig, build_core
 from autopilot.flight_log import FlightLog
-from autopilot.gcs_handler import COMPONENT_ID, SYSTEM_ID, GcsHandler, statustext
+from autopilot.gcs_handler import COMPONENT_ID, SYSTEM_ID, GcsHandler, ParamStream, statustext
+from autopilot.ground_pump import GroundPump, Stream
 from autopilot.link import MavLink, UdpTransport, open_udp
 from autopilot.link_stats import write_link_stats
 from autopilot.param_apply import apply_param_changes
@@ -60,9 +61,6 @@ TICK_S = 0.005
 STATE_COMMANDS = frozenset({M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_NAV_TAKEOFF,
                             M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_LOITER_UNLIM})
 FLUSH_S = 1.0
-BULK_REPLY = 8  # replies longer than this are paced through the outbox
-OUTBOX_MAX = 4096  # a flood of list requests drops the oldest queued replies
-INBOX_MAX = 1024  # ground datagrams waiting for the pump; past this a flood is dropped (counted as rejected)
 PUMP_BUDGET_S = 0.0005  # ground work per control step (the step is 2 ms at 500 Hz, its answer takes ~0.2 ms)
 PUMP_MIN_DATAGRAMS = 2  # per step, sample waiting or not, once the queues have waited PUMP_STARVE_S
 PUMP_STARVE_S = TICK_S  # the longest ground traffic (or the tick) waits on back-to-back samples
@@ -70,6 +68,7 @@ SIM_IDLE_S = 2 * TICK_S  # no control step for this long: the event loop runs th
 STALL_S = 0.25  # a tick this late means the daemon itself lost the CPU
 REFUSAL_TEXT_PERIOD_S = 2.0  # at most one STATUSTEXT per this about refused (unsigned...) messages
 LINK_IDS = {"gcs": 1, "api": 2}  # MAVLink 2 signing link ids of our outgoing streams
+_yield_cpu = getattr(os, "sched_yield", lambda: None)  # not on Windows
 
 
 @dataclass(frozen=True)
@@ -122,12 +121,10 @@ class Daemon:
             log.info("GCS/API links: signing %s, system ids %s", "on" if self.gate.signed else "off",
                      sorted(cfg.gcs_sysids) if cfg.gcs_sysids else "any")
         self._last_refusal_text = -1e9
-        self._outbox: deque[Any] = deque(maxlen=OUTBOX_MAX)
-        self._outbox_dropped = 0
+        self.pump = GroundPump(self._on_gcs_datagram, self._send_telemetry, self._send_to, self._sample_waiting,
+                               self._handler_error)
         self.behind_ground_work = False  # ground work just ended with an IMU sample waiting
         self.steps_behind_ground_work = 0  # steps whose sample waited for the end of some ground work
-        self._inbox: deque[tuple[str, bytes, tuple[str, int]]] = deque()
-        self._inbox_dropped = 0
         self._pump_scheduled = False
         self._starved_since: float | None = None  # since when the queues have waited on back-to-back samples
         self._sim_poll: Any = None  # select.poll on the sim socket: is an IMU sample waiting?
@@ -163,14 +160,12 @@ class Daemon:
             if tr is not None:
                 tr.send(msg)
 
-    # -- the ground links' inbox and the pump ----------------------------------------
+    # -- the ground links' queues (autopilot/ground_pump.py) -----------------------------
     def _on_ground_datagram(self, name: str, data: bytes, addr: tuple[str, int]) -> None:
         """datagram_received of the GCS and API links: queue the bytes, nothing more (see the module doc)."""
-        if len(self._inbox) >= INBOX_MAX:
-            self._inbox_dropped += 1
+        if not self.pump.offer(name, data, addr):
             self.links[name].reject("input queue full")
             return
-        self._inbox.append((name, data, addr))
         if not self._sim_active(time.monotonic()):
             self._schedule_pump()
 
@@ -191,54 +186,47 @@ class Daemon:
         self._pump_scheduled = False
         if self._sim_active(time.monotonic()):
             return  # the next control step pumps
-        if self._pump(time.perf_counter() + PUMP_BUDGET_S, 0) and self._sample_waiting():
+        if self.pump.serve(time.perf_counter() + PUMP_BUDGET_S) and self._sample_waiting():
             self.behind_ground_work = True
-        if self._inbox or self._outbox:
+        if self.pump.pending:
             self._schedule_pump()
 
     def after_step(self) -> None:
         """Called by the sim stepper once a step's actuator reply is on the wire: the ground work of one step.
 
-        Nothing starts while the next sample is waiting (samples back to back: the plant catching up after
-        we lost the CPU), except to make progress once the queues or the tick have waited PUMP_STARVE_S:
-        then PUMP_MIN_DATAGRAMS and one outbox message a step until a gap serves more, or the tick."""
+        First the CPU goes to whoever our reply woke (the plant): measured in benchmarks/bench_load.py, a plant
+        that the kernel had queued on our core otherwise waited out this ground work, and the round trip's p99
+        grew with it. Nothing starts while the next sample is waiting (samples back to back: the plant catching
+        up after we lost the CPU), except to make progress once the queues or the tick have waited
+        PUMP_STARVE_S: then PUMP_MIN_DATAGRAMS and one outgoing message a step until a gap serves more."""
+        _yield_cpu()
         self._last_step = now = time.monotonic()
         deadline = time.perf_counter() + PUMP_BUDGET_S
+        pump = self.pump
         starved = self._starved_since is not None and now - self._starved_since >= PUMP_STARVE_S
         forced_in, forced_out = (PUMP_MIN_DATAGRAMS, 1) if starved else (0, 0)
-        served_in = self._pump_inbox(deadline, forced_in)
+        served_in = pump.serve_inbox(deadline, forced_in)
         ticked = now >= self._next_tick and (now - self._next_tick >= PUMP_STARVE_S or not self._sample_waiting())
         if ticked:
             self._tick_once(now)
-        served_out = self._pump_outbox(deadline, forced_out)
-        if not (self._inbox or self._outbox) or served_in > forced_in or served_out > forced_out:
+        served_out = pump.serve_out(deadline, forced_out)
+        if not pump.pending or served_in > forced_in or served_out > forced_out:
             self._starved_since = None  # empty, or a gap served more than the minimum
         elif self._starved_since is None:
             self._starved_since = now
         if (served_in or served_out or ticked) and self._sample_waiting():
             self.behind_ground_work = True
 
-    def _pump(self, deadline: float, min_datagrams: int) -> int:
-        return self._pump_inbox(deadline, min_datagrams) + self._pump_outbox(deadline, 0)
+    def _handler_error(self, name: str) -> None:
+        self.links[name].reject("handler error")
 
-    def _pump_inbox(self, deadline: float, min_datagrams: int) -> int:
-        inbox, n = self._inbox, 0
-        while inbox and (n < min_datagrams or (time.perf_counter() < deadline and not self._sample_waiting())):
-            name, data, addr = inbox.popleft()
-            n += 1
-            try:
-                self._on_gcs_datagram(name, data, addr)
-            except Exception:  # a handler bug must not take the link (or the daemon) down
-                self.links[name].reject("handler error")
-                log.exception("%s link: error handling a datagram from %s", name, addr)
-        return n
+    def _send_telemetry(self, name: str, msg_id: int) -> None:
+        msg = self.telemetry.build(msg_id, time.monotonic())
+        if msg is not None:
+            self.transports[name].send(msg)
 
-    def _pump_outbox(self, deadline: float, min_messages: int) -> int:
-        outbox, n = self._outbox, 0
-        while outbox and (n < min_messages or (time.perf_counter() < deadline and not self._sample_waiting())):
-            self.broadcast(outbox.popleft())
-            n += 1
-        return n
+    def _send_to(self, name: str, to: tuple[str, int] | None, msg: Any) -> None:
+        self.transports[name].send(msg, to)
 
     def _on_gcs_datagram(self, name: str, data: bytes, addr: tuple[str, int]) -> None:
         link = self.links[name]
@@ -248,29 +236,21 @@ class Daemon:
                 continue
             replies = self.handler.handle(msg, self.schedules[name])
             state_changed = False
-            bulk = len(replies) > BULK_REPLY
             for reply, to in replies:
-                if reply.get_type() == "COMMAND_ACK" or to is not None:
+                if isinstance(reply, ParamStream):
+                    self.pump.stream(Stream(name, addr, reply.messages))
+                    if not self._sim_active(time.monotonic()):
+                        self._schedule_pump()
+                elif reply.get_type() == "COMMAND_ACK" or to is not None:
                     tr.send(reply, to or addr)
                     state_changed |= (reply.get_type() == "COMMAND_ACK" and reply.result == M.MAV_RESULT_ACCEPTED
                                       and reply.command in STATE_COMMANDS)
-                elif bulk:
-                    self._queue(reply)
                 else:
                     self.broadcast(reply)
             if state_changed:
                 # Tools read mode and armed state from the heartbeat; waiting up to a
                 # second for the next one makes MAVSDK drop offboard and scripts lag.
                 self.broadcast(self.telemetry.heartbeat())
-
-    def _queue(self, msg: Any) -> None:
-        """A bulk reply (a parameter list: ~90 messages to every peer) goes out through the pump, a few
-        messages per step, so it never holds up an IMU sample."""
-        if len(self._outbox) == OUTBOX_MAX:
-            self._outbox_dropped += 1
-        self._outbox.append(msg)
-        if not self._sim_active(time.monotonic()):
-            self._schedule_pump()
 
     def _admit(self, name: str, msg: Any) -> bool:
         why = self.gate.check(msg)
@@ -297,11 +277,12 @@ class Daemon:
                 await asyncio.sleep(SIM_IDLE_S)  # only to notice the plant going quiet
                 continue
             if now >= self._next_tick:
-                self._pump(time.perf_counter() + PUMP_BUDGET_S, 0)  # what arrived first, before the watchdogs
+                self.pump.serve_inbox(time.perf_counter() + PUMP_BUDGET_S)  # what came first, before the watchdogs
                 self._tick_once(now)
+                self.pump.serve_out(time.perf_counter() + PUMP_BUDGET_S)
                 if self._sample_waiting():
                     self.behind_ground_work = True
-                if self._inbox or self._outbox:
+                if self.pump.pending:
                     self._schedule_pump()
             await asyncio.sleep(max(0.0, self._next_tick - time.monotonic()))
 
@@ -326,11 +307,7 @@ class Daemon:
             log.warning("%s", imu_text)
             self.broadcast(statustext(M.MAV_SEVERITY_WARNING, imu_text))
         for name, sched in self.schedules.items():
-            tr = self.transports[name]
-            for mid in sched.due(now):
-                msg = self.telemetry.build(mid, now)
-                if msg is not None:
-                    tr.send(msg)
+            self.pump.due(name, sched.due(now))  # built and sent by the pump, a message at a time
         if now - self._last_sim_hb >= 1.0:
             self._last_sim_hb = now
             self.transports["sim"].send(self.telemetry.heartbeat())

@@ -6,7 +6,9 @@ NaN (MAVSDK sends NaN) and DO_SET_MODE's param1 may carry the armed bit, so
 nothing here casts a float blindly. Setpoints and sticks with non-finite or
 out-of-range values are dropped (counted, logged), never clamped into
 something the sender did not mean. Messages for another system or component
-are ignored.
+are ignored. A parameter list comes back as one ``ParamStream`` reply:
+the messages are built as the daemon sends them, to the peer that asked
+(PX4 answers a list on the link it came in on, to that link's partner).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +40,13 @@ COMPONENT_ID = 1
 MAX_SETPOINT_RATE_RAD_S = 50.0
 Reply = tuple[Any, "tuple[str, int] | None"]  # message, destination (None = every peer)
 _TIMESYNC_HAS_TARGET = "target_system" in M.MAVLink_timesync_message.fieldnames
+
+
+@dataclass
+class ParamStream:
+    """Every PARAM_VALUE in index order, built on demand, for the peer that sent PARAM_REQUEST_LIST."""
+
+    messages: Iterator[Any]
 
 
 @dataclass
@@ -87,6 +96,8 @@ class GcsHandler:
         if t.startswith("PARAM_"):
             reply = self.params.handle(msg)
             out: list[Reply] = [(m, None) for m in reply.messages]
+            if reply.every_param:
+                out.append((ParamStream(self.params.value_messages()), None))
             if reply.status_text:
                 out.append((statustext(M.MAV_SEVERITY_WARNING, reply.status_text), None))
             if reply.changed:

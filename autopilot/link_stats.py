@@ -30,7 +30,7 @@ def link_stats(d: "Daemon") -> dict[str, Any]:
         "setpoints_rejected": d.handler.counters.setpoints_rejected,
         "commands_refused": d.handler.counters.commands_refused,
         "signing_refused": dict(d.gate.refused), "heartbeats_ignored": d.gate.ignored_heartbeats,
-        "outbox_dropped": d._outbox_dropped, "inbox_dropped": d._inbox_dropped,
+        "param_lists_dropped": d.pump.streams_dropped, "inbox_dropped": d.pump.inbox_dropped,
         "steps_behind_ground_work": d.steps_behind_ground_work,
         "steps": st.steps if st else 0, "imu_missing": st.imu_watch.missing_total if st else 0,
         "imu_reordered": st.imu_watch.stale_total if st else 0, "imu_resent": st.duplicates if st else 0}

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import struct
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -74,12 +75,16 @@ class ParamReply:
     """What to send in answer to one message.
 
     ``status_text`` (<= 50 chars, set when a PARAM_SET is refused) is meant for a STATUSTEXT
-    at MAV_SEVERITY_WARNING; ``changed`` is True when a stored value changed (persist it).
+    at MAV_SEVERITY_WARNING; ``changed`` is True when a stored value changed (persist it);
+    ``every_param`` asks for the whole list, ``ParamService.value_messages()``, which a
+    caller builds one message at a time (a list is ~60 messages: building them at once
+    took ~0.2-0.5 ms in one go, in the daemon's gap between control steps).
     """
 
     messages: tuple[mavlink.MAVLink_message, ...] = ()
     status_text: str | None = None
     changed: bool = False
+    every_param: bool = False
 
 
 _NOTHING = ParamReply()
@@ -112,7 +117,12 @@ class ParamService:
     def on_request_list(self, msg: mavlink.MAVLink_message) -> ParamReply:
         if not self.is_for_us(msg):
             return _NOTHING
-        return ParamReply(tuple(self.value_message_at(i) for i in range(self.registry.count)))
+        return ParamReply(every_param=True)
+
+    def value_messages(self) -> Iterator[mavlink.MAVLink_param_value_message]:
+        """PARAM_VALUE for every parameter in index order, built as it is taken."""
+        for i in range(self.registry.count):
+            yield self.value_message_at(i)
 
     def on_request_read(self, msg: mavlink.MAVLink_message) -> ParamReply:
         if not self.is_for_us(msg):

@@ -238,7 +238,8 @@ def test_unknown_or_invalid_entries_in_file_are_reported_and_skipped(reg, tmp_pa
 # -- MAVLink parameter protocol ----------------------------------------------------------------
 def test_request_list_returns_every_param_with_its_index_and_count(svc, reg):
     reply = svc.handle(wire(mavlink.MAVLink_param_request_list_message(OUR_SYSTEM, OUR_COMPONENT)))
-    values = [wire(m) for m in reply.messages]
+    assert reply.every_param and reply.messages == ()  # the caller takes them one by one:
+    values = [wire(m) for m in svc.value_messages()]
     assert [v.param_index for v in values] == list(range(reg.count))
     assert {v.param_count for v in values} == {reg.count}
     assert [v.param_id for v in values] == list(reg.names())

@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
 import robust_helpers as rh
-from autopilot.gcs_handler import MAV_CMD_FLIP
+from autopilot.gcs_handler import MAV_CMD_FLIP, ParamStream
 from autopilot.param_defs import PARAM_DEFS
 
 M = mavlink
@@ -81,7 +81,8 @@ def wire_message(draw: st.DrawFn, name: str) -> Any:
 def check_after(v: rh.Flying, mode: str, replies: list[Any], msg: Any) -> None:
     mav = M.MAVLink(None, srcSystem=1, srcComponent=1)
     for reply, _to in replies:
-        reply.pack(mav)  # every reply encodes
+        for m in reply.messages if isinstance(reply, ParamStream) else [reply]:
+            m.pack(mav)  # every reply encodes, a parameter list's too
     if msg.get_type() in ("COMMAND_LONG", "COMMAND_INT") and msg.target_system in (0, 1) \
             and msg.target_component in (0, 1):
         assert sum(r.get_type() == "COMMAND_ACK" for r, _ in replies) == 1

@@ -19,6 +19,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot import daemon as daemon_mod
+from autopilot import ground_pump
 from autopilot.daemon import Daemon, DaemonConfig
 from autopilot.link import UdpTransport
 from benchmarks import bench_load
@@ -45,9 +46,19 @@ class _Wire:
 
     def __init__(self) -> None:
         self.sent: list[bytes] = []
+        self.to: list[Any] = []
 
     def sendto(self, data: bytes, addr: Any) -> None:
         self.sent.append(data)
+        self.to.append(addr)
+
+    def clear(self) -> None:
+        self.sent.clear()
+        self.to.clear()
+
+    def types(self) -> list[str]:
+        parser = mavlink.MAVLink(None)
+        return [parser.decode(bytearray(b)).get_type() for b in self.sent]
 
     def get_extra_info(self, key: str) -> Any:
         return None
@@ -83,18 +94,25 @@ def test_while_the_plant_steps_ground_datagrams_wait_for_the_gap_after_a_step(d:
     async def run() -> None:
         d.after_step()  # a plant is stepping the loop (this step's tick: telemetry)
         wire = d.transports["gcs"].transport
-        wire.sent.clear()
+        wire.clear()
         d._on_ground_datagram("gcs", PING, GCS)
         await asyncio.sleep(0)
         assert d.links["gcs"].received == 0 and wire.sent == []  # only queued: the next IMU sample comes first
         d.after_step()
         assert d.links["gcs"].received == 1 and len(wire.sent) >= 2  # ACK and AUTOPILOT_VERSION
+        api = d.transports["api"].transport
+        wire.clear()
+        api.clear()
         d._on_ground_datagram("gcs", PARAM_LIST, GCS)
-        d.after_step()
-        assert d._outbox  # ~90 PARAM_VALUEs go out over the next steps, not all at once
+        d._sample_waiting = d.pump.sample_waiting = lambda: wire.types().count("PARAM_VALUE") >= 5  # type: ignore
+        d.after_step()  # the next IMU sample arrives after the fifth PARAM_VALUE: the rest waits for it
+        assert wire.types().count("PARAM_VALUE") == 5 and d.pump.streams
+        d._sample_waiting = d.pump.sample_waiting = lambda: False  # type: ignore[method-assign]
         for _ in range(200):
             d.after_step()
-        assert not d._outbox
+        assert not d.pump.pending
+        assert [to for kind, to in zip(wire.types(), wire.to) if kind == "PARAM_VALUE"] == [GCS] * d.params.count
+        assert "PARAM_VALUE" not in api.types()  # the list goes to who asked, not to every peer of every link
 
     asyncio.run(run())
 
@@ -104,9 +122,9 @@ def test_without_a_plant_ground_datagrams_are_handled_on_the_next_loop_pass(d: D
         d._on_ground_datagram("gcs", PARAM_LIST, GCS)
         for _ in range(500):
             await asyncio.sleep(0)
-            if not d._outbox and not d._inbox:
+            if not d.pump.pending:
                 break
-        assert d.links["gcs"].received == 1 and not d._outbox and not d._inbox  # the whole list is out
+        assert d.links["gcs"].received == 1 and not d.pump.pending  # the whole list is out
 
     asyncio.run(run())
 
@@ -116,11 +134,13 @@ def test_a_flood_is_bounded_counted_and_still_served_when_a_sample_is_always_wai
     monkeypatch.setattr(daemon_mod, "PUMP_STARVE_S", 0.0)  # waited long enough at once
 
     async def run() -> None:
-        d._sample_waiting = lambda: True  # type: ignore[method-assign]  # the worst case: a sample always queued
-        d.after_step()
-        for _ in range(daemon_mod.INBOX_MAX + 10):
+        d.after_step()  # a gap: this step's tick and its telemetry go out, nothing is left waiting
+        assert not d.pump.pending
+        d.pump.sample_waiting = lambda: True  # from now on the worst case: a sample always queued
+        d._sample_waiting = lambda: True  # type: ignore[method-assign]
+        for _ in range(ground_pump.INBOX_MAX + 10):
             d._on_ground_datagram("api", PING, GCS)
-        assert d._inbox_dropped == 10 and d.links["api"].reasons["input queue full"] == 10
+        assert d.pump.inbox_dropped == 10 and d.links["api"].reasons["input queue full"] == 10
         assert d._comm_counts()[0] == 10  # SYS_STATUS errors_comm
         d.after_step()
         assert d.links["api"].received == 0  # the sample first
