@@ -11,6 +11,7 @@ from pathlib import Path
 from autopilot.config_schema import ConfigError
 from autopilot.controller_config import load_controller_config
 from autopilot.daemon import Daemon, DaemonConfig
+from autopilot.realtime import apply_rt_priority, rt_priority
 from autopilot.signing import SigningKeyError, load_key
 from autopilot.vehicle import load_vehicle
 
@@ -52,6 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "must be signed, everything sent is signed")
     p.add_argument("--gcs-sysids", type=sysid_list, default=None, metavar="ID,...",
                    help="only these ground-station system ids may change state (e.g. 255,254; default any)")
+    p.add_argument("--rt-priority", type=rt_priority, default=None, metavar="N",
+                   help="run under SCHED_FIFO at priority N (1..99; needs root or CAP_SYS_NICE, "
+                        "else a warning and normal priority)")
     p.add_argument("-v", "--verbose", action="store_true")
     return p
 
@@ -69,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, SigningKeyError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    apply_rt_priority(args.rt_priority, logging.getLogger(__name__))
     try:
         return asyncio.run(_serve(cfg))
     except KeyboardInterrupt:

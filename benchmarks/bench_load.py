@@ -19,7 +19,10 @@ give on a shared VM.
 
 Quiet and loaded are two windows of the same flight, split by the per-step
 records (the daemon's step_timing.csv, the SITL's --rtt-csv, both stamped on
-CLOCK_MONOTONIC), and ``run`` pools several such flights. Comparing two
+CLOCK_MONOTONIC), and ``run`` pools several such flights, alternating
+flights at normal priority with flights where the daemon and the SITL run
+under SCHED_FIFO (``--rt-priority``, autopilot/realtime.py; rows tagged
+``[rt N]``, or ``[rt refused: normal]`` where the OS would not grant it). Comparing two
 separate flights compared two process placements and two moments of the
 VM: between back-to-back quiet flights the daemon's median step moved
 x0.5-2 and the round-trip p99 x0.5-5, more than ten clients move either.
@@ -156,6 +159,7 @@ class LoadResult:
     links: dict[str, Any] = field(default_factory=dict)
     quiet: Window | None = None
     loaded: Window | None = None
+    realtime: bool = False  # daemon and SITL ran under SCHED_FIFO
 
     @property
     def steps_missed(self) -> int:
@@ -182,10 +186,12 @@ def _fill(windows: list[Window], step_csv: Path, rtt_csv: Path) -> None:
                 w.rtt_us.append(float(rtt))
 
 
-def flight(tmp: Path, clients: int, hover_s: float, quiet_s: float = 0.0) -> LoadResult:
-    """One flight: ``quiet_s`` of hover alone, then ``hover_s`` with ``clients`` ground stations (or alone)."""
+def flight(tmp: Path, clients: int, hover_s: float, quiet_s: float = 0.0, rt_priority: int | None = None) -> LoadResult:
+    """One flight: ``quiet_s`` of hover alone, then ``hover_s`` with ``clients`` ground stations (or alone);
+    daemon and SITL under SCHED_FIFO at ``rt_priority`` if given (and granted)."""
+    rt = ["--rt-priority", str(rt_priority)] if rt_priority is not None else []
     s = harness.Stack(tmp, speed=1.0, sitl_extra=["--stats-json", str(tmp / "sitl.json"),
-                                                  "--rtt-csv", str(tmp / "rtt.csv")])
+                                                  "--rtt-csv", str(tmp / "rtt.csv"), *rt], daemon_extra=rt)
     try:
         g = s.gcs
         g.wait_vehicle()
@@ -210,12 +216,14 @@ def flight(tmp: Path, clients: int, hover_s: float, quiet_s: float = 0.0) -> Loa
         s.sitl.stop()  # the plant first: the daemon's shutdown "motors off" frame would step it once more
     finally:
         s.close()
+    granted = bool(rt) and all("SCHED_FIFO priority" in p.stderr() and "normal priority" not in p.stderr()
+                               for p in (s.sitl, s.daemon))
     windows = [quiet] + ([loaded] if loaded is not None else [])
     _fill(windows, s.log_dir / "step_timing.csv", tmp / "rtt.csv")
     return LoadResult(stats, json.loads((tmp / "sitl.json").read_text()),
                       json.loads((s.log_dir / "latency.json").read_text()), alt,
                       json.loads((s.log_dir / "links.json").read_text()),
-                      quiet if quiet_s > 0.0 or not clients else None, loaded)
+                      quiet if quiet_s > 0.0 or not clients else None, loaded, granted)
 
 
 def _median_p99(xs: list[float]) -> tuple[float, float]:
@@ -223,15 +231,28 @@ def _median_p99(xs: list[float]) -> tuple[float, float]:
     return (v[len(v) // 2], v[int(len(v) * 0.99)]) if v else (float("nan"), float("nan"))
 
 
+RT_PRIORITY = 50
+
+
 def run(quick: bool = False, clients: int = 10) -> list[Row]:
-    window_s, flights = (3.0, 2) if quick else (5.0, 4)
-    results = []
+    """Flights at normal priority and with --rt-priority, alternating so both see the same VM."""
+    window_s, pairs = (3.0, 1) if quick else (5.0, 4)
+    by_mode: dict[bool, list[LoadResult]] = {False: [], True: []}
     with tempfile.TemporaryDirectory(prefix="bench_load_") as d:
-        for k in range(flights):
-            (Path(d) / str(k)).mkdir()
-            results.append(flight(Path(d) / str(k), clients, window_s, quiet_s=window_s))
+        for k in range(pairs):
+            for rt in (False, True):
+                tmp = Path(d) / f"{k}{'rt' if rt else ''}"
+                tmp.mkdir()
+                by_mode[rt].append(flight(tmp, clients, window_s, window_s, RT_PRIORITY if rt else None))
+    granted = all(r.realtime for r in by_mode[True])
+    return (_rows("", by_mode[False], clients)
+            + _rows(f"rt {RT_PRIORITY}" if granted else "rt refused: normal", by_mode[True], clients))
+
+
+def _rows(mode: str, results: list[LoadResult], clients: int) -> list[Row]:
     quiet = [r.quiet for r in results if r.quiet is not None]
     loaded = [r.loaded for r in results if r.loaded is not None]
+    tag = f" [{mode}]" if mode else ""
     rows = []
     for what, attr in (("daemon step (IMU-in -> actuator-out)", "step_us"),
                        ("IMU sample wait in the daemon (kernel -> step)", "wait_us"),
@@ -242,15 +263,14 @@ def run(quick: bool = False, clients: int = 10) -> list[Row]:
             continue  # no kernel receive timestamps on this OS
         per_flight = [_median_p99(getattr(wl, attr))[1] / _median_p99(getattr(wq, attr))[1]
                       for wq, wl in zip(quiet, loaded)]
-        rows.append(Row(f"{what}, quiet", q[0], q[1], "us"))
-        rows.append(Row(f"{what}, {clients} GCS clients", lo[0], lo[1], "us", "<= 1.2 x quiet",
+        rows.append(Row(f"{what}, quiet{tag}", q[0], q[1], "us"))
+        rows.append(Row(f"{what}, {clients} GCS clients{tag}", lo[0], lo[1], "us", "<= 1.2 x quiet",
                         f"x {lo[0] / q[0]:.2f} median, x {lo[1] / q[1]:.2f} p99 (flights x "
                         f"{min(per_flight):.2f}-{max(per_flight):.2f})"))
     n_q, n_l = sum(len(w.step_us) for w in quiet), sum(len(w.step_us) for w in loaded)
-    rows.append(Row("steps whose sample waited for ground work: quiet / loaded", sum(w.behind for w in quiet),
-                    sum(w.behind for w in loaded), "count", "", f"of {n_q} / {n_l} steps, {flights} flights"))
-    held = sum(r.clients_held for r in results)
-    rows.append(Row(f"{clients} GCS clients: held / steps missed", held / flights,
+    rows.append(Row(f"steps whose sample waited for ground work: quiet / loaded{tag}", sum(w.behind for w in quiet),
+                    sum(w.behind for w in loaded), "count", "", f"of {n_q} / {n_l} steps, {len(results)} flights"))
+    rows.append(Row(f"{clients} GCS clients: held / steps missed{tag}", sum(r.clients_held for r in results) / len(results),
                     sum(r.steps_missed for r in results), "count", f"{clients} / 0",
                     f"altitude {min(r.altitude_end_m for r in results):.2f}-"
                     f"{max(r.altitude_end_m for r in results):.2f} m; resends {sum(r.sitl['resends'] for r in results)}"))

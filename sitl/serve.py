@@ -54,6 +54,7 @@ from types import FrameType
 from typing import Any
 
 from autopilot.config_schema import ConfigError
+from autopilot.realtime import apply_rt_priority
 from sitl import plant
 from sitl.free_run import free_running
 from sitl.hil_messages import HilCodec, Motors
@@ -214,4 +215,6 @@ class PlantServer:
 
 def run(cfg: ServeConfig, announce: Callable[[str], None]) -> int:
     """Serve until the duration elapses or a signal arrives; ConfigError for bad config."""
-    return PlantServer(cfg).serve(announce)
+    server = PlantServer(cfg)
+    apply_rt_priority(cfg.rt_priority, log)
+    return server.serve(announce)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from autopilot.config_schema import ConfigError
+from autopilot.realtime import rt_priority
 from sitl.lossy_link import Impairment
 
 REPO = Path(__file__).resolve().parent.parent
@@ -41,6 +42,7 @@ class ServeConfig:
     impairment: Impairment = Impairment()  # wall clock with --no-lockstep, else simulated time: sitl/lossy_link.py
     stats_json: Path | None = None  # counters and round-trip latency written here at exit
     rtt_csv: Path | None = None  # every lockstep round trip, for splitting a run into phases
+    rt_priority: int | None = None  # SCHED_FIFO priority (autopilot/realtime.py), None = normal
 
 
 def _number(text: str) -> float:
@@ -112,6 +114,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--truth-hz", type=non_negative_float, default=50.0,
                    help="HIL_STATE_QUATERNION rate, Hz (0 = off; >= rate = every step)")
     p.add_argument("--stats-json", type=Path, default=None, help="write counters and round-trip latency here at exit")
+    p.add_argument("--rt-priority", type=rt_priority, default=None, metavar="N",
+                   help="run under SCHED_FIFO at priority N (1..99; needs root or CAP_SYS_NICE, "
+                        "else a warning and normal priority)")
     p.add_argument("--rtt-csv", type=Path, default=None,
                    help="lockstep: write every round trip here at exit (CLOCK_MONOTONIC send time s, round trip us)")
     g = p.add_argument_group("link impairments (both directions unless noted; seeded): on the wall clock with "
@@ -143,7 +148,7 @@ def from_args(args: argparse.Namespace) -> ServeConfig:
     return ServeConfig(port=args.port, scenario=args.scenario, vehicle=args.vehicle, seed=args.seed,
                        speed=args.speed, duration_s=args.duration, truth_log=args.truth_log,
                        rate_hz=args.rate, lockstep=args.lockstep, truth_hz=args.truth_hz, impairment=imp,
-                       stats_json=args.stats_json, rtt_csv=args.rtt_csv)
+                       stats_json=args.stats_json, rtt_csv=args.rtt_csv, rt_priority=args.rt_priority)
 
 
 def check(cfg: ServeConfig) -> ServeConfig:
