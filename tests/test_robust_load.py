@@ -134,7 +134,10 @@ def test_a_flood_is_bounded_counted_and_still_served_when_a_sample_is_always_wai
     monkeypatch.setattr(daemon_mod, "PUMP_STARVE_S", 0.0)  # waited long enough at once
 
     async def run() -> None:
-        d.after_step()  # a gap: this step's tick and its telemetry go out, nothing is left waiting
+        for _ in range(100):  # gaps: the first tick's telemetry goes out (a budget a step), nothing is left waiting
+            d.after_step()
+            if not d.pump.pending:
+                break
         assert not d.pump.pending
         d.pump.sample_waiting = lambda: True  # from now on the worst case: a sample always queued
         d._sample_waiting = lambda: True  # type: ignore[method-assign]
