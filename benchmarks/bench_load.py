@@ -236,7 +236,7 @@ RT_PRIORITY = 50
 
 def run(quick: bool = False, clients: int = 10) -> list[Row]:
     """Flights at normal priority and with --rt-priority, alternating so both see the same VM."""
-    window_s, pairs = (3.0, 1) if quick else (5.0, 4)
+    window_s, pairs = (3.0, 1) if quick else (10.0, 3)
     by_mode: dict[bool, list[LoadResult]] = {False: [], True: []}
     with tempfile.TemporaryDirectory(prefix="bench_load_") as d:
         for k in range(pairs):
