@@ -19,7 +19,8 @@ loop (no SITL, or it went quiet for SIM_IDLE_S) the same work runs from the
 event loop: a timer for the tick, a callback for the queues.
 
 Hostile peers: each datagram is parsed on its own, garbage counted (link.py);
-a signing key or system-id allow-list gates state changes (signing.py); a
+a signing key or system-id allow-list gates state changes (signing.py, applied
+in ground_dispatch.py, which also routes the replies); a
 tick late because the daemon itself was not scheduled does not judge the
 links.
 """
@@ -32,57 +33,40 @@ import os
 import select
 import signal
 import time
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander import Commander
 from autopilot.commander_config import altitude_gains, commander_config, controller_config, controller_kind
-from autopilot.controller_config import ControllerConfig, build_core
+from autopilot.controller_config import build_core
 from autopilot.flight_log import FlightLog
-from autopilot.gcs_handler import COMPONENT_ID, SYSTEM_ID, GcsHandler, ParamStream, statustext
-from autopilot.ground_pump import GroundPump, Stream
+from autopilot.daemon_config import DaemonConfig
+from autopilot.gcs_handler import COMPONENT_ID, SYSTEM_ID, GcsHandler, statustext
+from autopilot.ground_dispatch import GroundDispatch
+from autopilot.ground_pump import GroundPump
 from autopilot.link import MavLink, UdpTransport, open_udp
 from autopilot.link_stats import write_link_stats
 from autopilot.param_apply import apply_param_changes
 from autopilot.param_defs import PARAM_DEFS
+from autopilot.param_saver import save_when_changed
 from autopilot.param_service import ParamService
 from autopilot.params import ParamRegistry
 from autopilot.signing import SigningGate
 from autopilot.sim_step import SimStepper
 from autopilot.telemetry import Schedule, TelemetryBuilder
-from autopilot.vehicle import Vehicle
 
 log = logging.getLogger(__name__)
 M = mavlink
 TICK_S = 0.005
-STATE_COMMANDS = frozenset({M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_NAV_TAKEOFF,
-                            M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_LOITER_UNLIM})
 FLUSH_S = 1.0
 PUMP_BUDGET_S = 0.0005  # ground work per control step (the step is 2 ms at 500 Hz, its answer takes ~0.2 ms)
 PUMP_MIN_DATAGRAMS = 2  # per step, sample waiting or not, once the queues have waited PUMP_STARVE_S
 PUMP_STARVE_S = TICK_S  # the longest ground traffic (or the tick) waits on back-to-back samples
 SIM_IDLE_S = 2 * TICK_S  # no control step for this long: the event loop runs the tick and the queues itself
 STALL_S = 0.25  # a tick this late means the daemon itself lost the CPU
-REFUSAL_TEXT_PERIOD_S = 2.0  # at most one STATUSTEXT per this about refused (unsigned...) messages
 LINK_IDS = {"gcs": 1, "api": 2}  # MAVLink 2 signing link ids of our outgoing streams
 _yield_cpu = getattr(os, "sched_yield", lambda: None)  # not on Windows
-
-
-@dataclass(frozen=True)
-class DaemonConfig:
-    sim_port: int = 4560
-    gcs_port: int = 14550
-    api_port: int = 14540
-    host: str = "127.0.0.1"
-    log_dir: Path = Path("logs")
-    params_file: Path | None = None
-    controller: ControllerConfig = ControllerConfig()
-    vehicle: Vehicle = Vehicle()
-    signing_key: bytes | None = None  # MAVLink 2 signing on the GCS and API links (autopilot/signing.py)
-    gcs_sysids: frozenset[int] | None = None  # only these system ids may change state (None = any)
 
 
 class Daemon:
@@ -120,7 +104,6 @@ class Daemon:
         if self.gate.active:
             log.info("GCS/API links: signing %s, system ids %s", "on" if self.gate.signed else "off",
                      sorted(cfg.gcs_sysids) if cfg.gcs_sysids else "any")
-        self._last_refusal_text = -1e9
         self.pump = GroundPump(self._on_gcs_datagram, self._send_telemetry, self._send_to, self._sample_waiting,
                                self._handler_error)
         self.behind_ground_work = False  # ground work just ended with an IMU sample waiting
@@ -135,6 +118,8 @@ class Daemon:
         self._last_state = (self.commander.armed, self.commander.mode)
         self.schedules = {"gcs": Schedule(), "api": Schedule()}
         self.transports: dict[str, UdpTransport] = {}
+        self.dispatch = GroundDispatch(self.links, self.transports, self.gate, self.handler, self.schedules, self.pump,
+                                       self.telemetry.heartbeat, self.broadcast, self._wake_pump)
         self.stepper: SimStepper | None = None
 
     # -- glue callbacks -----------------------------------------------------------
@@ -166,8 +151,7 @@ class Daemon:
         if not self.pump.offer(name, data, addr):
             self.links[name].reject("input queue full")
             return
-        if not self._sim_active(time.monotonic()):
-            self._schedule_pump()
+        self._wake_pump()
 
     def _sim_active(self, now: float) -> bool:
         """A plant is stepping the loop: its steps run the pump (after_step)."""
@@ -229,41 +213,11 @@ class Daemon:
         self.transports[name].send(msg, to)
 
     def _on_gcs_datagram(self, name: str, data: bytes, addr: tuple[str, int]) -> None:
-        link = self.links[name]
-        tr = self.transports[name]
-        for msg in link.parse(data):
-            if self.gate.active and not self._admit(name, msg):
-                continue
-            replies = self.handler.handle(msg, self.schedules[name])
-            state_changed = False
-            for reply, to in replies:
-                if isinstance(reply, ParamStream):
-                    self.pump.stream(Stream(name, addr, reply.messages))
-                    if not self._sim_active(time.monotonic()):
-                        self._schedule_pump()
-                elif reply.get_type() == "COMMAND_ACK" or to is not None:
-                    tr.send(reply, to or addr)
-                    state_changed |= (reply.get_type() == "COMMAND_ACK" and reply.result == M.MAV_RESULT_ACCEPTED
-                                      and reply.command in STATE_COMMANDS)
-                else:
-                    self.broadcast(reply)
-            if state_changed:
-                # Tools read mode and armed state from the heartbeat; waiting up to a
-                # second for the next one makes MAVSDK drop offboard and scripts lag.
-                self.broadcast(self.telemetry.heartbeat())
+        self.dispatch.on_datagram(name, data, addr)  # autopilot/ground_dispatch.py
 
-    def _admit(self, name: str, msg: Any) -> bool:
-        why = self.gate.check(msg)
-        if not why or why == "ignore":
-            return not why
-        now = time.monotonic()
-        if now - self._last_refusal_text >= REFUSAL_TEXT_PERIOD_S:
-            self._last_refusal_text = now
-            text = f"Refused {msg.get_type()} from {msg.get_srcSystem()}: {why}"
-            log.warning("%s link: %s (%d refused so far: %s)", name, text, self.gate.refused_total,
-                        dict(self.gate.refused))
-            self.broadcast(statustext(M.MAV_SEVERITY_WARNING, text))
-        return False
+    def _wake_pump(self) -> None:
+        if not self._sim_active(time.monotonic()):
+            self._schedule_pump()
 
     # -- tasks ------------------------------------------------------------------
     async def _tick(self) -> None:
@@ -315,21 +269,6 @@ class Daemon:
             self._last_flush = now
             self.flush_logs()
 
-    async def _param_saver(self) -> None:
-        while not self.stop.is_set():
-            waiter = asyncio.ensure_future(self._save_wanted.wait())
-            stopper = asyncio.ensure_future(self.stop.wait())
-            await asyncio.wait({waiter, stopper}, return_when=asyncio.FIRST_COMPLETED)
-            waiter.cancel()
-            stopper.cancel()
-            if self._save_wanted.is_set():
-                await asyncio.sleep(0.2)  # debounce a burst of PARAM_SETs into one write
-                self._save_wanted.clear()
-                try:
-                    await asyncio.to_thread(self.params.save, self.params_path)
-                except OSError as exc:
-                    log.error("could not save parameters to %s: %s", self.params_path, exc)
-
     def flush_logs(self) -> None:
         for link in self.links.values():
             link.flush()
@@ -368,7 +307,7 @@ class Daemon:
         try:
             async with asyncio.TaskGroup() as tg:
                 tg.create_task(self._tick())
-                tg.create_task(self._param_saver())
+                tg.create_task(save_when_changed(self.params, self.params_path, self._save_wanted, self.stop))
         finally:
             self.shutdown()
         return 0
