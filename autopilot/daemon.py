@@ -9,10 +9,10 @@ forces exit.
 
 Ground traffic never stands between an IMU sample and its answer: a GCS or
 API datagram is only queued when it arrives, and the queued datagrams, the
-telemetry the tick finds due and parameter lists are served right after a
-control step has sent its actuator reply, in the gap before the next sample,
-within PUMP_BUDGET_S, a message at a time and not starting while a sample is
-waiting (unless the queues have waited PUMP_STARVE_S: then
+telemetry tick and parameter lists are served right after a control step has
+sent its actuator reply, in the gap before the next sample, within
+PUMP_BUDGET_S, a datagram or list message at a time and not starting while a
+sample is waiting (unless the queues have waited PUMP_STARVE_S: then
 PUMP_MIN_DATAGRAMS a step, so neither side starves the other). The queues
 and their bounds are autopilot/ground_pump.py. Without a plant stepping the
 loop (no SITL, or it went quiet for SIM_IDLE_S) the same work runs from the
@@ -104,8 +104,7 @@ class Daemon:
         if self.gate.active:
             log.info("GCS/API links: signing %s, system ids %s", "on" if self.gate.signed else "off",
                      sorted(cfg.gcs_sysids) if cfg.gcs_sysids else "any")
-        self.pump = GroundPump(self._on_gcs_datagram, self._send_telemetry, self._send_to, self._sample_waiting,
-                               self._handler_error)
+        self.pump = GroundPump(self._on_gcs_datagram, self._send_to, self._sample_waiting, self._handler_error)
         self.behind_ground_work = False  # ground work just ended with an IMU sample waiting
         self.steps_behind_ground_work = 0  # steps whose sample waited for the end of some ground work
         self._pump_scheduled = False
@@ -204,11 +203,6 @@ class Daemon:
     def _handler_error(self, name: str) -> None:
         self.links[name].reject("handler error")
 
-    def _send_telemetry(self, name: str, msg_id: int) -> None:
-        msg = self.telemetry.build(msg_id, time.monotonic())
-        if msg is not None:
-            self.transports[name].send(msg)
-
     def _send_to(self, name: str, to: tuple[str, int] | None, msg: Any) -> None:
         self.transports[name].send(msg, to)
 
@@ -261,7 +255,11 @@ class Daemon:
             log.warning("%s", imu_text)
             self.broadcast(statustext(M.MAV_SEVERITY_WARNING, imu_text))
         for name, sched in self.schedules.items():
-            self.pump.due(name, sched.due(now))  # built and sent by the pump, a message at a time
+            tr = self.transports[name]
+            for mid in sched.due(now):
+                msg = self.telemetry.build(mid, now)
+                if msg is not None:
+                    tr.send(msg)
         if now - self._last_sim_hb >= 1.0:
             self._last_sim_hb = now
             self.transports["sim"].send(self.telemetry.heartbeat())

@@ -1,16 +1,20 @@
 """The ground links' queues and the rule for serving them between control steps.
 
 Ground traffic never stands between an IMU sample and its answer. A GCS or
-API datagram is only queued when it arrives (the inbox). Telemetry that the
-tick finds due is queued by message id and built when it is sent, so it is
-fresh. Parameter lists (~60 PARAM_VALUEs each) are queued as lazy streams and
-built one message at a time. After a control step has sent its actuator reply
-(``Daemon.after_step``) the pump serves inbox, telemetry, then lists, one
+API datagram is only queued when it arrives (the inbox). Parameter lists
+(~60 PARAM_VALUEs each) are queued as lazy streams and built one message at
+a time. After a control step has sent its actuator reply
+(``Daemon.after_step``) the pump serves the inbox, then the lists, one
 datagram or message at a time, within a time budget, and starts nothing while
 the next IMU sample is waiting (``sample_waiting``). A caller that has waited
 too long may force a minimum through regardless, so neither side starves.
 
-Owned here: the three queues, their bounds and drop counters, the serve loop.
+Telemetry is not queued here: the tick sends what is due at once. Queued
+behind the same rule, it went out only once the plant paused, and in
+lockstep as fast as possible the plant never pauses: ATTITUDE came too
+seldom for a ground station to follow a flip (tests/test_gcs_flip.py).
+
+Owned here: the two queues, their bounds and drop counters, the serve loop.
 Not here: what a datagram means (the daemon's handler) or when to tick.
 """
 
@@ -40,22 +44,20 @@ class Stream:
 
 class GroundPump:
     def __init__(self, handle_datagram: Callable[[str, bytes, Addr], None],
-                 send_telemetry: Callable[[str, int], None], send: Callable[[str, Addr | None, Any], None],
-                 sample_waiting: Callable[[], bool], on_handler_error: Callable[[str], None]) -> None:
+                 send: Callable[[str, Addr | None, Any], None], sample_waiting: Callable[[], bool],
+                 on_handler_error: Callable[[str], None]) -> None:
         self._handle = handle_datagram
-        self._send_telemetry = send_telemetry
         self._send = send
         self.sample_waiting = sample_waiting
         self._on_handler_error = on_handler_error
         self.inbox: deque[tuple[str, bytes, Addr]] = deque()
-        self.telemetry: deque[tuple[str, int]] = deque()  # (link, message id) due, built when sent
         self.streams: deque[Stream] = deque()
         self.inbox_dropped = 0
         self.streams_dropped = 0
 
     @property
     def pending(self) -> bool:
-        return bool(self.inbox or self.telemetry or self.streams)
+        return bool(self.inbox or self.streams)
 
     def offer(self, link: str, data: bytes, addr: Addr) -> bool:
         """Queue one arriving datagram; False (and counted) when the inbox is full."""
@@ -64,11 +66,6 @@ class GroundPump:
             return False
         self.inbox.append((link, data, addr))
         return True
-
-    def due(self, link: str, msg_ids: list[int]) -> None:
-        # A message id still queued from the last tick is not queued twice: one fresh copy goes out.
-        queued = set(self.telemetry)
-        self.telemetry.extend((link, mid) for mid in msg_ids if (link, mid) not in queued)
 
     def stream(self, s: Stream) -> None:
         """Queue a lazy list; a new request from the same peer restarts its list instead of adding one."""
@@ -97,14 +94,11 @@ class GroundPump:
         return n
 
     def serve_out(self, deadline: float, minimum: int = 0) -> int:
-        """Telemetry first (it is periodic and small), then the lists, one message at a time."""
+        """The lists, one message at a time."""
         n = 0
-        telemetry, streams = self.telemetry, self.streams
-        while (telemetry or streams) and self._may_go_on(n, minimum, deadline):
+        streams = self.streams
+        while streams and self._may_go_on(n, minimum, deadline):
             n += 1
-            if telemetry:
-                self._send_telemetry(*telemetry.popleft())
-                continue
             s = streams[0]
             msg = next(s.messages, None)
             if msg is None:

@@ -20,8 +20,7 @@ class Recorder:
         self.log: list[Any] = []
         self.waiting = False
         self.errors: list[str] = []
-        self.pump = GroundPump(self.handle, lambda link, mid: self.log.append(("telemetry", link, mid)),
-                               lambda link, to, msg: self.log.append(("send", link, to, msg)),
+        self.pump = GroundPump(self.handle, lambda link, to, msg: self.log.append(("send", link, to, msg)),
                                lambda: self.waiting, self.errors.append)
 
     def handle(self, link: str, data: bytes, addr: Any) -> None:
@@ -40,7 +39,7 @@ def test_a_full_inbox_refuses_and_counts(r: Recorder) -> None:
     assert not r.pump.offer("gcs", b"x", A) and r.pump.inbox_dropped == 1
 
 
-def test_telemetry_goes_before_lists_and_a_list_is_built_one_message_at_a_time(r: Recorder) -> None:
+def test_a_list_is_built_one_message_at_a_time_as_it_is_sent(r: Recorder) -> None:
     built: list[int] = []
 
     def values() -> Any:
@@ -49,19 +48,13 @@ def test_telemetry_goes_before_lists_and_a_list_is_built_one_message_at_a_time(r
             yield f"value {i}"
 
     r.pump.stream(Stream("gcs", A, values()))
-    r.pump.due("api", [30, 31])
     assert built == []  # nothing is built before it is sent
-    assert r.pump.serve_out(LATER, 0) == 5
-    assert r.log == [("telemetry", "api", 30), ("telemetry", "api", 31), ("send", "gcs", A, "value 0"),
-                     ("send", "gcs", A, "value 1"), ("send", "gcs", A, "value 2")]
+    r.waiting = True
+    assert r.pump.serve_out(LATER, 1) == 1 and built == [0]  # a forced minimum: one built, one sent
+    r.waiting = False
+    assert r.pump.serve_out(LATER, 0) == 2
+    assert r.log == [("send", "gcs", A, "value 0"), ("send", "gcs", A, "value 1"), ("send", "gcs", A, "value 2")]
     assert not r.pump.pending
-
-
-def test_a_message_due_again_before_it_went_out_is_queued_once(r: Recorder) -> None:
-    r.pump.due("gcs", [30])
-    r.pump.due("gcs", [30, 32])
-    r.pump.due("api", [30])
-    assert list(r.pump.telemetry) == [("gcs", 30), ("gcs", 32), ("api", 30)]
 
 
 def test_a_new_list_request_from_the_same_peer_restarts_its_list_and_the_number_of_lists_is_bounded(

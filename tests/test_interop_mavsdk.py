@@ -145,7 +145,7 @@ def test_mavsdk_flies_takeoff_offboard_quarter_roll_hold_and_land(tmp_path: Path
             euler = await tel.attitude_euler()
             w = await tel.attitude_angular_velocity_body()
             assert await tel.flight_mode() == FlightMode.OFFBOARD, "MAVSDK stopped streaming setpoints"
-            assert abs(euler.roll_deg - ROLL_RATE_DEG_S * ROLL_TIME_S) < ROLL_TOLERANCE_DEG, euler
+            assert abs(euler.roll_deg - ROLL_RATE_DEG_S * ROLL_TIME_S) < ROLL_TOLERANCE_DEG, euler.roll_deg
             assert abs(w.roll_rad_s) < 0.5, w
 
             await off.stop()  # DO_SET_MODE AUTO.LOITER: level, hold the altitude it has

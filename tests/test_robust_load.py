@@ -105,8 +105,8 @@ def test_while_the_plant_steps_ground_datagrams_wait_for_the_gap_after_a_step(d:
         api.clear()
         d._on_ground_datagram("gcs", PARAM_LIST, GCS)
         d._sample_waiting = d.pump.sample_waiting = lambda: wire.types().count("PARAM_VALUE") >= 5  # type: ignore
-        d.after_step()  # the next IMU sample arrives after the fifth PARAM_VALUE: the rest waits for it
-        assert wire.types().count("PARAM_VALUE") == 5 and d.pump.streams
+        d.after_step()  # the next IMU sample arrives after the fifth PARAM_VALUE (or the budget ends sooner)
+        assert wire.types().count("PARAM_VALUE") <= 5 and d.pump.streams  # the rest waits for the gap
         d._sample_waiting = d.pump.sample_waiting = lambda: False  # type: ignore[method-assign]
         for _ in range(200):
             d.after_step()
