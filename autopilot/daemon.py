@@ -66,7 +66,14 @@ PUMP_STARVE_S = TICK_S  # the longest ground traffic (or the tick) waits on back
 SIM_IDLE_S = 2 * TICK_S  # no control step for this long: the event loop runs the tick and the queues itself
 STALL_S = 0.25  # a tick this late means the daemon itself lost the CPU
 LINK_IDS = {"gcs": 1, "api": 2}  # MAVLink 2 signing link ids of our outgoing streams
-_yield_cpu = getattr(os, "sched_yield", lambda: None)  # not on Windows
+
+
+def _realtime() -> bool:
+    """This process runs under SCHED_FIFO or SCHED_RR (--rt-priority, autopilot/realtime.py)."""
+    try:
+        return os.sched_getscheduler(0) in (os.SCHED_FIFO, os.SCHED_RR)
+    except (AttributeError, OSError):  # not on this OS
+        return False
 
 
 class Daemon:
@@ -120,6 +127,7 @@ class Daemon:
         self.dispatch = GroundDispatch(self.links, self.transports, self.gate, self.handler, self.schedules, self.pump,
                                        self.telemetry.heartbeat, self.broadcast, self._wake_pump)
         self.stepper: SimStepper | None = None
+        self._yield_cpu = os.sched_yield if _realtime() else None  # see after_step; cli.py set the policy already
 
     # -- glue callbacks -----------------------------------------------------------
     def _comm_counts(self) -> tuple[int, int]:
@@ -177,12 +185,16 @@ class Daemon:
     def after_step(self) -> None:
         """Called by the sim stepper once a step's actuator reply is on the wire: the ground work of one step.
 
-        First the CPU goes to whoever our reply woke (the plant): measured in benchmarks/bench_load.py, a plant
-        that the kernel had queued on our core otherwise waited out this ground work, and the round trip's p99
-        grew with it. Nothing starts while the next sample is waiting (samples back to back: the plant catching
-        up after we lost the CPU), except to make progress once the queues or the tick have waited
-        PUMP_STARVE_S: then PUMP_MIN_DATAGRAMS and one outgoing message a step until a gap serves more."""
-        _yield_cpu()
+        Under a real-time policy the CPU first goes to whoever our reply woke: a plant at the same FIFO
+        priority queued on our core cannot preempt us and would wait out this ground work. (At normal priority
+        the yield also shortened that wait, p99 380 -> 49-144 us in benchmarks/bench_load.py, but it handed the
+        core to any busy process each step: a wall-clock ground station on a loaded machine then stalled
+        more often, tests/test_gcs_flip.py.) Nothing starts while the next sample is waiting (samples back
+        to back: the plant catching up after we lost the CPU), except to make progress once the queues or the
+        tick have waited PUMP_STARVE_S: then PUMP_MIN_DATAGRAMS and one list message a step until a gap
+        serves more."""
+        if self._yield_cpu is not None:
+            self._yield_cpu()
         self._last_step = now = time.monotonic()
         deadline = time.perf_counter() + PUMP_BUDGET_S
         pump = self.pump

@@ -145,13 +145,17 @@ def test_onboard_flip_with_the_same_seed_gives_bit_identical_truth_logs(
     assert sa == sb, f"armed flights differ from row {differ} of {len(sa)} / {len(sb)}"
 
 
-STREAM_STARVED_MS = 50.0  # a setpoint gap this long in the GCS's own log: the GCS lost the CPU
+STREAM_STARVED_MS = 50.0  # setpoint gaps this long in all, in the GCS's own log: the GCS lost the CPU
 STREAM_ATTEMPTS = 3
 
 
 def gcs_starved(f: Flight) -> bool:
-    """Did the ground station report its own stream stalling (it was not scheduled, on this shared VM)?"""
-    return any(float(ms) >= STREAM_STARVED_MS for ms in re.findall(r"setpoint stream stalled (\d+) ms", f.gcs.stderr))
+    """Did the ground station report its own stream stalling (it was not scheduled, on this shared VM)?
+
+    Summed, not the longest gap: the vehicle holds a stale w_d through every gap, and a flight with four
+    45 ms gaps (none over 50 ms) ended at 666 of 720 deg."""
+    gaps_ms = [float(ms) for ms in re.findall(r"setpoint stream stalled (\d+) ms", f.gcs.stderr)]
+    return sum(gaps_ms) >= STREAM_STARVED_MS
 
 
 def test_streamed_double_pitch_flip_rotates_720_deg_and_lands(tmp_path: Path) -> None:
