@@ -138,14 +138,20 @@ def test_mavsdk_flies_takeoff_offboard_quarter_roll_hold_and_land(tmp_path: Path
             # MAVSDK stops streaming 3 s after start() unless heartbeats say OFFBOARD: hover past that.
             await asyncio.sleep(OFFBOARD_HOVER_S)
             assert await tel.flight_mode() == FlightMode.OFFBOARD, "setpoints stopped: offboard-loss failsafe"
+            # The roll is timed by MAVSDK's wall clock, the vehicle by its own (sim time, time_boot_ms): judge
+            # the angle against the vehicle time the 90 deg/s setpoint was in force. A plant that got less CPU
+            # than real time for a moment is not the autopilot's error.
             await off.set_attitude_rate(AttitudeRate(ROLL_RATE_DEG_S, 0.0, 0.0, hover))
+            t_start_us = (await tel.attitude_euler()).timestamp_us
             await asyncio.sleep(ROLL_TIME_S)
             await off.set_attitude_rate(AttitudeRate(0.0, 0.0, 0.0, hover))
+            rolled_s = ((await tel.attitude_euler()).timestamp_us - t_start_us) * 1e-6
             await asyncio.sleep(0.3)
             euler = await tel.attitude_euler()
             w = await tel.attitude_angular_velocity_body()
             assert await tel.flight_mode() == FlightMode.OFFBOARD, "MAVSDK stopped streaming setpoints"
-            assert abs(euler.roll_deg - ROLL_RATE_DEG_S * ROLL_TIME_S) < ROLL_TOLERANCE_DEG, euler.roll_deg
+            assert 0.5 * ROLL_TIME_S < rolled_s <= 1.2 * ROLL_TIME_S, rolled_s
+            assert abs(euler.roll_deg - ROLL_RATE_DEG_S * rolled_s) < ROLL_TOLERANCE_DEG, (euler.roll_deg, rolled_s)
             assert abs(w.roll_rad_s) < 0.5, w
 
             await off.stop()  # DO_SET_MODE AUTO.LOITER: level, hold the altitude it has
