@@ -164,7 +164,7 @@ class Daemon:
         """A plant is stepping the loop: its steps run the pump (after_step)."""
         return now - self._last_step < SIM_IDLE_S
 
-    def _sample_waiting(self) -> bool:
+    def _sample_waiting(self) -> bool:  # the pump's sample_waiting: every check goes through the pump
         return self._sim_poll is not None and bool(self._sim_poll.poll(0))
 
     def _schedule_pump(self) -> None:
@@ -177,7 +177,7 @@ class Daemon:
         self._pump_scheduled = False
         if self._sim_active(time.monotonic()):
             return  # the next control step pumps
-        if self.pump.serve(time.perf_counter() + PUMP_BUDGET_S) and self._sample_waiting():
+        if self.pump.serve(time.perf_counter() + PUMP_BUDGET_S) and self.pump.sample_waiting():
             self.behind_ground_work = True
         if self.pump.pending:
             self._schedule_pump()
@@ -201,7 +201,7 @@ class Daemon:
         starved = self._starved_since is not None and now - self._starved_since >= PUMP_STARVE_S
         forced_in, forced_out = (PUMP_MIN_DATAGRAMS, 1) if starved else (0, 0)
         served_in = pump.serve_inbox(deadline, forced_in)
-        ticked = now >= self._next_tick and (now - self._next_tick >= PUMP_STARVE_S or not self._sample_waiting())
+        ticked = now >= self._next_tick and (now - self._next_tick >= PUMP_STARVE_S or not pump.sample_waiting())
         if ticked:
             self._tick_once(now)
         served_out = pump.serve_out(deadline, forced_out)
@@ -209,7 +209,7 @@ class Daemon:
             self._starved_since = None  # empty, or a gap served more than the minimum
         elif self._starved_since is None:
             self._starved_since = now
-        if (served_in or served_out or ticked) and self._sample_waiting():
+        if (served_in or served_out or ticked) and pump.sample_waiting():
             self.behind_ground_work = True
 
     def _handler_error(self, name: str) -> None:
@@ -240,7 +240,7 @@ class Daemon:
                 self.pump.serve_inbox(time.perf_counter() + PUMP_BUDGET_S)  # what came first, before the watchdogs
                 self._tick_once(now)
                 self.pump.serve_out(time.perf_counter() + PUMP_BUDGET_S)
-                if self._sample_waiting():
+                if self.pump.sample_waiting():
                     self.behind_ground_work = True
                 if self.pump.pending:
                     self._schedule_pump()

@@ -104,10 +104,10 @@ def test_while_the_plant_steps_ground_datagrams_wait_for_the_gap_after_a_step(d:
         wire.clear()
         api.clear()
         d._on_ground_datagram("gcs", PARAM_LIST, GCS)
-        d._sample_waiting = d.pump.sample_waiting = lambda: wire.types().count("PARAM_VALUE") >= 5  # type: ignore
+        d.pump.sample_waiting = lambda: wire.types().count("PARAM_VALUE") >= 5
         d.after_step()  # the next IMU sample arrives after the fifth PARAM_VALUE (or the budget ends sooner)
         assert wire.types().count("PARAM_VALUE") <= 5 and d.pump.streams  # the rest waits for the gap
-        d._sample_waiting = d.pump.sample_waiting = lambda: False  # type: ignore[method-assign]
+        d.pump.sample_waiting = lambda: False
         for _ in range(200):
             d.after_step()
         assert not d.pump.pending
@@ -140,7 +140,6 @@ def test_a_flood_is_bounded_counted_and_still_served_when_a_sample_is_always_wai
                 break
         assert not d.pump.pending
         d.pump.sample_waiting = lambda: True  # from now on the worst case: a sample always queued
-        d._sample_waiting = lambda: True  # type: ignore[method-assign]
         for _ in range(ground_pump.INBOX_MAX + 10):
             d._on_ground_datagram("api", PING, GCS)
         assert d.pump.inbox_dropped == 10 and d.links["api"].reasons["input queue full"] == 10
