@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import time
 from dataclasses import dataclass
@@ -11,6 +12,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.core.flight_core import ImuInput, RefKind, Setpoint, ThrustKind
 from autopilot.core.flip import DOUBLE_FLIP
 from autopilot.core.flip_runner import FlipRunner
+from autopilot.core.vehicle import BatterySpec, MotorSpec
 from autopilot.params.vehicle_file import load_vehicle
 from sitl.eval.offline import make_core, run_offline
 from sitl.eval.scenario import load_scenario
@@ -19,6 +21,11 @@ from sitl.plant import dynamics as plant
 from sitl.plant import rotors
 
 FLIP = SCENARIOS / "double_flip_no_lag.yaml"
+LAG_FLIP = SCENARIOS / "paper_double_flip.yaml"  # the paper's flip with its 25 ms rotor lag
+# A 2212-class motor (Kv 920, 20 A) and a 4S 3 Ah pack at 90 %, 25 mOhm: the plant's motor and battery on
+# (sitl/plant/motor.py, battery.py), as issue 12 proposes them for config/vehicle.yaml.
+MOTOR_2212 = MotorSpec(kv_rpm_v=920.0, current_max_a=20.0, no_load_current_a=0.5, esc_brake=False)
+PACK_4S = BatterySpec(cells=4, capacity_ah=3.0, internal_resistance_ohm=0.025, charge_start=0.9)
 
 
 @dataclass(frozen=True)
@@ -104,6 +111,21 @@ def bench_closed_loop(reps: int) -> list[float]:
     return rates
 
 
+def bench_closed_loop_motor(reps: int) -> tuple[list[float], list[float]]:
+    """us per step of the in-process loop on the paper's lagged double flip: (idealised rotors, the same
+    vehicle with the motor and pack on), the two runs interleaved so that the machine's load hits both."""
+    scn = load_scenario(LAG_FLIP)
+    real = dataclasses.replace(scn, vehicle=dataclasses.replace(scn.vehicle, motor=MOTOR_2212, battery=PACK_4S))
+    ideal_us: list[float] = []
+    real_us: list[float] = []
+    for _ in range(reps):
+        for s, out in ((scn, ideal_us), (real, real_us)):
+            t0 = time.perf_counter()
+            res = run_offline(s, "adrc")
+            out.append((time.perf_counter() - t0) / len(res.record) * 1e6)
+    return ideal_us, real_us
+
+
 def run(quick: bool = False) -> list[Row]:
     n = 5000 if quick else 40000
     pack = bench_pack(n)
@@ -111,6 +133,8 @@ def run(quick: bool = False) -> list[Row]:
     ctrl = bench_controller(n)
     pl = bench_plant(n // 2)
     loop = bench_closed_loop(2 if quick else 6)
+    ideal_us, real_us = bench_closed_loop_motor(3 if quick else 6)
+    ratio = statistics.median(real_us) / statistics.median(ideal_us)
     return [
         Row("pymavlink pack HIL_ACTUATOR_CONTROLS (floor)", pack_med, _pct(pack, 0.99), "us"),
         Row("controller step (est+ref+ESO+law+alloc+motors)", statistics.median(ctrl), _pct(ctrl, 0.99), "us",
@@ -119,6 +143,8 @@ def run(quick: bool = False) -> list[Row]:
             f"x {statistics.median(pl) / pack_med:.1f} pack"),
         Row("closed loop in-process, 500 Hz", statistics.median(loop), min(loop), "steps/s",
             ">= 10,000 steps/s", f"{statistics.median(loop) / 500:.0f}x real time"),
+        Row("closed loop, lagged flip, motor + battery on", statistics.median(real_us), max(real_us), "us/step",
+            "<= 1.40 x ideal", f"x {ratio:.2f} ideal ({statistics.median(ideal_us):.1f} us/step)"),
     ]
 
 

@@ -41,6 +41,11 @@ class MotorSpec:
     no_load_current_a: float  # I0: current that produces no torque
     esc_brake: bool  # the ESC brakes on spin-down (else the rotor coasts down on its own drag)
 
+    def __post_init__(self) -> None:
+        if self.kv_rpm_v > 0.0 and not self.current_max_a > self.no_load_current_a:
+            raise ValueError(f"current_max_a ({self.current_max_a} A) must exceed no_load_current_a "
+                             f"({self.no_load_current_a} A): the motor would have no torque to spin up with")
+
 
 @dataclass(frozen=True)
 class BatterySpec:
@@ -50,6 +55,10 @@ class BatterySpec:
     capacity_ah: float
     internal_resistance_ohm: float  # the pack's, sag = I R
     charge_start: float  # state of charge at the start, [0, 1]
+
+    def __post_init__(self) -> None:
+        if self.cells > 0 and not self.capacity_ah > 0.0:
+            raise ValueError(f"a pack of {self.cells} cells needs capacity_ah > 0")
 
 
 @dataclass(frozen=True)
@@ -102,6 +111,12 @@ class Vehicle:
     def __post_init__(self) -> None:
         if self.rotor_thrust_max_n * 4 <= self.mass_kg * self.gravity_m_s2:
             raise ValueError(f"rotor limits: 4 x {self.rotor_thrust_max_n:.2f} N cannot lift {self.mass_kg} kg")
+        # The motor limits the lag's acceleration against the rotor's inertia, and the pack's current is the
+        # motors' torque over Kt: each needs the other's quantity.
+        if self.motor.kv_rpm_v > 0.0 and not self.rotor_inertia_kg_m2 > 0.0:
+            raise ValueError("motor: a torque limit needs the rotor's inertia, rotor_inertia_kg_m2 > 0")
+        if self.battery.cells > 0 and not self.motor.kv_rpm_v > 0.0:
+            raise ValueError("battery: a pack needs the motor's kv_rpm_v > 0 (its current is the motor torque over Kt)")
 
     @property
     def rotor_thrust_max_n(self) -> float:

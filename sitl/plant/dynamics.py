@@ -19,7 +19,10 @@ Integration: fixed-step RK4 over ``substeps`` sub-steps with the command and
 external torque held (ZOH). The rotor lag dOmega/dt = (Omega_cmd - Omega)/tau_m
 is linear with a held input, so it is solved exactly (exponential) at the RK4
 stage times instead of being approximated; the rigid body sees the exact
-rotor speeds and accelerations at each stage.
+rotor speeds and accelerations at each stage. A motor (``kv_rpm_v`` > 0)
+limits that acceleration to its torque (sitl/plant/motor.py), and a battery
+(``cells`` > 0) makes Omega_cmd the command times the top speed its sagging
+voltage leaves (sitl/plant/battery.py). Without either: the ideal rotor, bit for bit.
 
 The state and per-vehicle constants are sitl/plant/state.py, the rotors'
 lag, thrust and torques sitl/plant/rotors.py; this module integrates them and owns
@@ -43,6 +46,7 @@ import math
 
 from autopilot.core.frames import QUAT_IDENTITY, Quat, Vec3, q_rotate_inv
 from autopilot.core.vehicle import Vehicle
+from sitl.plant import motor
 from sitl.plant.rotors import clip01, forcing, hover_rotor_speed_rad_s, lag_factors
 from sitl.plant.state import PlantModel, PlantState, model_for
 
@@ -99,9 +103,11 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
     if not (0.0 < dt_s < _INF) or substeps < 1:
         raise ValueError(f"step needs dt_s > 0 and substeps >= 1, got dt_s={dt_s!r}, substeps={substeps!r}")
     m = model_for(vehicle)
-    wmax = m.omega_max
-    c1, c2, c3, c4 = (clip01(motor_cmd[0]) * wmax, clip01(motor_cmd[1]) * wmax,
-                      clip01(motor_cmd[2]) * wmax, clip01(motor_cmd[3]) * wmax)
+    lim = m.motor  # None: the idealised rotor, the lag alone
+    u1, u2, u3, u4 = clip01(motor_cmd[0]), clip01(motor_cmd[1]), clip01(motor_cmd[2]), clip01(motor_cmd[3])
+    wmax = m.omega_max if m.pack is None else m.top_speed_rad_s(state.charge, (u1, u2, u3, u4),
+                                                                state.rotor_speed_rad_s)
+    c1, c2, c3, c4 = u1 * wmax, u2 * wmax, u3 * wmax, u4 * wmax
     ex, ey, ez = (_finite_or_zero(ext_torque_nm[0]), _finite_or_zero(ext_torque_nm[1]),
                   _finite_or_zero(ext_torque_nm[2]))
     h = dt_s / substeps
@@ -116,20 +122,40 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
     o1, o2, o3, o4 = state.rotor_speed_rad_s
     on_ground = state.on_ground
     dvx = dvy = dvz = 0.0  # velocity removed by ground contact this step
-    if tau <= 0.0:
+    if tau <= 0.0 and lim is None:
         o1, o2, o3, o4 = c1, c2, c3, c4
     # Deviations from the command decay as e^(-t/tau): Omega = c + g e, dOmega/dt = -g e / tau.
     g1, g2, g3, g4 = o1 - c1, o2 - c2, o3 - c3, o4 - c4
     it = -inv_tau
-    f0 = forcing(m, o1, o2, o3, o4, g1 * it, g2 * it, g3 * it, g4 * it, ex, ey, ez)
+    if lim is None:
+        f0 = forcing(m, o1, o2, o3, o4, g1 * it, g2 * it, g3 * it, g4 * it, ex, ey, ez)
+    else:  # the motor's torque limits the lag (sitl/plant/motor.py); q: each motor's torque, a: within limits
+        if lim.h != h:
+            lim.prepare(h)
+        e_step = e_full ** substeps
+        (d1, q1, a1, b1), (d2, q2, a2, b2), (d3, q3, a3, b3), (d4, q4, a4, b4) = (
+            motor.begin(lim, o1, g1, it, e_step), motor.begin(lim, o2, g2, it, e_step),
+            motor.begin(lim, o3, g3, it, e_step), motor.begin(lim, o4, g4, it, e_step))
+        f0 = forcing(m, o1, o2, o3, o4, d1, d2, d3, d4, ex, ey, ez)
+        ideal = b1 and b2 and b3 and b4  # the lag within the limits all step: the idealised rotor's step
+        uq = 0.0  # sum over sub-steps of sum_i u_i (mean motor torque): the pack current's part
 
     for _ in range(substeps):
-        gm1, gm2, gm3, gm4 = g1 * e_half, g2 * e_half, g3 * e_half, g4 * e_half
-        g1, g2, g3, g4 = g1 * e_full, g2 * e_full, g3 * e_full, g4 * e_full
-        fm = forcing(m, c1 + gm1, c2 + gm2, c3 + gm3, c4 + gm4,
-                      gm1 * it, gm2 * it, gm3 * it, gm4 * it, ex, ey, ez)
-        f1 = forcing(m, c1 + g1, c2 + g2, c3 + g3, c4 + g4,
-                      g1 * it, g2 * it, g3 * it, g4 * it, ex, ey, ez)
+        if lim is None or ideal:
+            gm1, gm2, gm3, gm4 = g1 * e_half, g2 * e_half, g3 * e_half, g4 * e_half
+            g1, g2, g3, g4 = g1 * e_full, g2 * e_full, g3 * e_full, g4 * e_full
+            fm = forcing(m, c1 + gm1, c2 + gm2, c3 + gm3, c4 + gm4,
+                          gm1 * it, gm2 * it, gm3 * it, gm4 * it, ex, ey, ez)
+            f1 = forcing(m, c1 + g1, c2 + g2, c3 + g3, c4 + g4,
+                          g1 * it, g2 * it, g3 * it, g4 * it, ex, ey, ez)
+        else:
+            g1, q1, a1, r1, om1, dm1, oe1, de1 = motor.rotor_substep(lim, c1, g1, q1, a1, e_half, e_full, it, h)
+            g2, q2, a2, r2, om2, dm2, oe2, de2 = motor.rotor_substep(lim, c2, g2, q2, a2, e_half, e_full, it, h)
+            g3, q3, a3, r3, om3, dm3, oe3, de3 = motor.rotor_substep(lim, c3, g3, q3, a3, e_half, e_full, it, h)
+            g4, q4, a4, r4, om4, dm4, oe4, de4 = motor.rotor_substep(lim, c4, g4, q4, a4, e_half, e_full, it, h)
+            uq += u1 * r1 + u2 * r2 + u3 * r3 + u4 * r4
+            fm = forcing(m, om1, om2, om3, om4, dm1, dm2, dm3, dm4, ex, ey, ez)
+            f1 = forcing(m, oe1, oe2, oe3, oe4, de1, de2, de3, de4, ex, ey, ez)
 
         if on_ground:
             up_thrust = f0[0] * m.ground_effect_gain(pz) * (1.0 - 2.0 * (qx * qx + qy * qy))
@@ -182,8 +208,17 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
         f0 = f1
 
     inv_dt = 1.0 / dt_s
+    charge, current = state.charge, state.pack_current_a
+    if lim is not None:
+        if ideal:  # the lag's mean torque J_r dOmega/dt + k_drag Omega^2, Omega taken linear over the step
+            uq = motor.lag_duty_torque(lim, (u1, u2, u3, u4), state.rotor_speed_rad_s,
+                                       (c1 + g1, c2 + g2, c3 + g3, c4 + g4), dt_s) * substeps
+        current = motor.pack_current_a(lim, uq / substeps, u1 + u2 + u3 + u4)
+        if m.pack is not None:
+            charge = m.pack.drained(charge, current, dt_s)
     return PlantState(state.t_s + dt_s, (px, py, pz), (vx, vy, vz), (qw, qx, qy, qz), (wx, wy, wz),
-                      (c1 + g1, c2 + g2, c3 + g3, c4 + g4), on_ground, (dvx * inv_dt, dvy * inv_dt, dvz * inv_dt))
+                      (c1 + g1, c2 + g2, c3 + g3, c4 + g4), on_ground, (dvx * inv_dt, dvy * inv_dt, dvz * inv_dt),
+                      charge, current)
 
 
 def specific_force_body_m_s2(vehicle: Vehicle | PlantModel, state: PlantState) -> Vec3:
@@ -217,8 +252,10 @@ def total_disturbance_nm(vehicle: Vehicle | PlantModel, state: PlantState, ext_t
 
     G_a is the rotor gyroscopic torque -w x H_r; with ``motor_cmd`` given it
     also includes the rotor-acceleration reaction J_r sum(s_i dOmega_i/dt) e3
-    (zero when tau_m == 0). This is what an ESO fed the allocator's torque
-    (thrust moments + k_m drag torques) should estimate.
+    (zero when tau_m == 0), with the rotors' actual acceleration at ``state``:
+    the lag's, or what the motor's torque allows (sitl/plant/motor.py), toward
+    the command times the top speed the battery leaves. This is what an ESO fed
+    the allocator's torque (thrust moments + k_m drag torques) should estimate.
     """
     m = model_for(vehicle)
     wx, wy, wz = state.rate_rad_s
@@ -226,7 +263,15 @@ def total_disturbance_nm(vehicle: Vehicle | PlantModel, state: PlantState, ext_t
     s = m.s
     hz = -m.j_r * (s[0] * o[0] + s[1] * o[1] + s[2] * o[2] + s[3] * o[3])
     react = 0.0
-    if motor_cmd is not None and m.tau_m > 0.0:
+    lim = m.motor
+    if motor_cmd is not None and lim is not None:
+        u = (clip01(motor_cmd[0]), clip01(motor_cmd[1]), clip01(motor_cmd[2]), clip01(motor_cmd[3]))
+        top = m.top_speed_rad_s(state.charge, u, o)
+        it = -lim.inv_tau
+        for i in range(4):
+            react += s[i] * motor.start(lim, o[i], o[i] - u[i] * top, it)[0]
+        react *= m.j_r
+    elif motor_cmd is not None and m.tau_m > 0.0:
         k = m.j_r / m.tau_m
         react = k * sum(s[i] * (clip01(motor_cmd[i]) * m.omega_max - o[i]) for i in range(4))
     return (
@@ -241,14 +286,14 @@ def hover_state(vehicle: Vehicle | PlantModel, altitude_m: float, q: Quat = QUAT
     """Airborne at ``altitude_m`` above the ground at rest, rotors at hover speed."""
     if not (0.0 < altitude_m < _INF):
         raise ValueError(f"hover altitude must be > 0 m, got {altitude_m!r}")
-    w = hover_rotor_speed_rad_s(vehicle)
+    m = model_for(vehicle)
+    w = hover_rotor_speed_rad_s(m)
     return PlantState(t_s, (0.0, 0.0, -float(altitude_m)), (0.0, 0.0, 0.0), q, (0.0, 0.0, 0.0),
-                      (w, w, w, w), False)
+                      (w, w, w, w), False, charge=m.charge_start, pack_current_a=m.hover_current_a)
 
 
 def ground_state(vehicle: Vehicle | PlantModel, t_s: float = 0.0, q: Quat = QUAT_IDENTITY) -> PlantState:
     """At rest on the ground at the origin, rotors stopped; level unless ``q`` says otherwise
-    (a vehicle left on a slope or knocked over, which arming must refuse)."""
-    del vehicle  # the same for every vehicle; kept for a uniform constructor signature
+    (a vehicle left on a slope or knocked over, which arming must refuse); the pack at its starting charge."""
     return PlantState(t_s, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), q, (0.0, 0.0, 0.0),
-                      (0.0, 0.0, 0.0, 0.0), True)
+                      (0.0, 0.0, 0.0, 0.0), True, charge=model_for(vehicle).charge_start)

@@ -71,6 +71,7 @@ def hover_rotor_speed_rad_s(vehicle: Vehicle | PlantModel) -> float:
 
 
 def hover_command(vehicle: Vehicle | PlantModel) -> float:
-    """Normalised motor command that hovers, out of ground effect (rotor speed is linear in it)."""
+    """Normalised motor command that hovers, out of ground effect (rotor speed is linear in it), on the
+    pack at its starting charge carrying the hover current (dynamics.hover_state's pack), if it has one."""
     m = model_for(vehicle)
-    return hover_rotor_speed_rad_s(m) / m.omega_max
+    return hover_rotor_speed_rad_s(m) / m.hover_top_rad_s
