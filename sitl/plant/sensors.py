@@ -10,7 +10,13 @@ reads the specific force, body FRD); noise figures come from
 - barometer: ISA pressure from the altitude plus white noise expressed in
   metres (noise is specified as altitude, the way baro datasheets quote it);
 - magnetometer: a fixed Earth field rotated into the body frame, noiseless
-  (SensorNoise has no magnetometer term).
+  (SensorNoise has no magnetometer term);
+- the IMU chip (``Vehicle.imu``, sitl/plant/imu.py): rotor vibration, the
+  chip's low-pass at its internal rate and decimation act on the truth
+  before the bias and noise are added, range clipping on the sum. The chip
+  is built at the first sample from the vehicle it is given; with the
+  all-off ``ImuSpec`` there is none and the readings are the truth plus
+  noise exactly as without it. Its randomness is its own stream.
 
 The RNG is ``random.Random`` rather than numpy: one scalar draw costs about
 the same (~0.3 µs) but returns a plain float, so no np.float64 leaks into the
@@ -28,7 +34,8 @@ from autopilot.core.atmosphere import isa_pressure_hpa, isa_temperature_c
 from autopilot.core.frames import Vec3, q_rotate_inv
 from autopilot.core.vehicle import SensorNoise, Vehicle
 from sitl.plant.dynamics import specific_force_body_m_s2
-from sitl.plant.state import PlantModel, PlantState
+from sitl.plant.imu import ImuChip, chip_active
+from sitl.plant.state import PlantModel, PlantState, model_for
 
 # A mid-latitude Earth field (about Europe), NED, gauss: 0.47 G at ~63 deg inclination.
 EARTH_FIELD_NED_GAUSS: Vec3 = (0.21, 0.0, 0.42)
@@ -55,7 +62,11 @@ class SensorModel:
     def __init__(self, noise: SensorNoise, seed: int, home_alt_amsl_m: float = HOME_ALT_AMSL_M,
                  earth_field_ned_gauss: Vec3 = EARTH_FIELD_NED_GAUSS) -> None:
         self._noise = noise
+        self._seed = seed
         self._rng = random.Random(seed)
+        self._vehicle: Vehicle | None = None  # the vehicle the chip was built for
+        self._model: PlantModel | None = None  # and its plant model, last seen
+        self._chip: ImuChip | None = None
         self._home_alt_m = float(home_alt_amsl_m)
         self._field = earth_field_ned_gauss
         self._gyro_bias = [0.0, 0.0, 0.0]
@@ -86,6 +97,20 @@ class SensorModel:
                     truth[2] + bias[2] + gauss(0.0, std))
         return (truth[0] + bias[0], truth[1] + bias[1], truth[2] + bias[2])
 
+    @property
+    def chip(self) -> ImuChip | None:
+        """The IMU chip of the vehicle last sampled; None for the idealised one."""
+        return self._chip
+
+    def _chip_for(self, vehicle: Vehicle | PlantModel) -> ImuChip | None:
+        m = model_for(vehicle)
+        if m.vehicle is not self._vehicle:  # a new vehicle: its chip (a rebuilt model of the same one keeps it)
+            self._vehicle = m.vehicle
+            spec = m.vehicle.imu
+            self._chip = ImuChip(spec, m, self._seed) if chip_active(spec) else None
+        self._model = m
+        return self._chip
+
     def sample(self, vehicle: Vehicle | PlantModel, state: PlantState, dt_s: float) -> ImuSample:
         """Sample the sensors at ``state``; ``dt_s`` since the previous sample drives the bias walks."""
         if not (0.0 <= dt_s < math.inf):
@@ -94,8 +119,14 @@ class SensorModel:
         # Fixed draw order (walks, then white noise) keeps a seed's stream stable.
         self._walk(self._gyro_bias, n.gyro_bias_walk_rad_s2, dt_s)
         self._walk(self._accel_bias, n.accel_bias_walk_m_s3, dt_s)
-        gyro = self._noisy(state.rate_rad_s, self._gyro_bias, n.gyro_noise_rad_s)
-        accel = self._noisy(specific_force_body_m_s2(vehicle, state), self._accel_bias, n.accel_noise_m_s2)
+        gyro_t, accel_t = state.rate_rad_s, specific_force_body_m_s2(vehicle, state)
+        chip = self._chip if vehicle is self._model else self._chip_for(vehicle)
+        if chip is not None:
+            gyro_t, accel_t = chip.measure(gyro_t, accel_t, state.rotor_speed_rad_s, dt_s)
+        gyro = self._noisy(gyro_t, self._gyro_bias, n.gyro_noise_rad_s)
+        accel = self._noisy(accel_t, self._accel_bias, n.accel_noise_m_s2)
+        if chip is not None:
+            gyro, accel = chip.clip(gyro, accel)
         alt = self._home_alt_m - state.pos_ned_m[2]
         baro_alt = alt + self._rng.gauss(0.0, n.baro_noise_m) if n.baro_noise_m > 0.0 else alt
         return ImuSample(
