@@ -75,6 +75,7 @@ class EscTelemetrySpec:
     enabled: bool
     rpm_noise: float  # standard deviation of a report, rpm
     delay_s: float  # how old a report is when it is sent
+    motor_poles: int  # magnet poles: the report is an eRPM period as DShot encodes it; 0: the exact rpm
 
 
 @dataclass(frozen=True)

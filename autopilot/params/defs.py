@@ -212,6 +212,7 @@ ESC_TELEMETRY_FIELDS: dict[str, FieldSpec] = {
     "enabled": FieldSpec(False, doc="the SITL sends rotor RPM (ESC_STATUS) with each sample"),
     "rpm_noise": FieldSpec(0.0, 0.0, 10000.0, "rpm", "standard deviation of a report"),
     "delay_s": FieldSpec(0.0, 0.0, 1.0, "s", "age of a report when it is sent"),
+    "motor_poles": FieldSpec(0, 0, 64, "poles", "quantise as DShot's eRPM period (even; 14 typical); 0: exact"),
 }
 VEHICLE_FIELDS: dict[str, FieldSpec] = {
     "mass_kg": FieldSpec(1.033, 0.05, 50.0, "kg", "total mass (paper sec 4)"),
