@@ -3,7 +3,9 @@
 Owns the conversion at the protocol edge and nothing else (no sockets, no
 clocks). Outgoing: HIL_SENSOR on the hot path through the bare codec
 (autopilot/mavlink/codec.py), HIL_STATE_QUATERNION and HEARTBEAT through
-pymavlink (not hot). Incoming: HIL_ACTUATOR_CONTROLS through the fast
+pymavlink (not hot), ESC_STATUS framed here from its definition (common.xml
+id 291, CRC_EXTRA 10: pymavlink 2.4.50's common dialect lacks it, so its
+parsers read the frame as UNKNOWN_291, valid and unused). Incoming: HIL_ACTUATOR_CONTROLS through the fast
 decoder, everything else through pymavlink's parser, one datagram at a time
 with no state carried between datagrams (a truncated frame cannot merge
 with the next one).
@@ -21,7 +23,8 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.mavlink.codec import HilActuatorControls, decode_hil_actuator_controls, encode_hil_sensor
+from autopilot.mavlink.codec import HilActuatorControls, crc_mcrf4xx, decode_hil_actuator_controls, encode_hil_sensor
+from sitl.plant.esc_telemetry import Rpm4
 from sitl.plant.rotors import MOTORS_OFF, Motors, clip01  # clip01: the plant's policy, NaN and +inf -> 0
 from sitl.plant.sensors import HOME_ALT_AMSL_M, ImuSample
 from sitl.plant.state import PlantState
@@ -38,6 +41,14 @@ HOME_LAT_DEG = 47.397742
 HOME_LON_DEG = 8.545594
 EARTH_RADIUS_M = 6_378_137.0
 _F32_MAX = 3.4028234663852886e38
+MSG_ID_ESC_STATUS = 291
+CRC_EXTRA_ESC_STATUS = 10
+# ESC_STATUS payload in wire (size-sorted) order: time_usec, rpm[4], voltage[4], current[4], index.
+ESC_STATUS_PAYLOAD = struct.Struct("<Q4i4f4fB")  # 57 bytes
+_V2_HEADER = struct.Struct("<BBBBBBBHB")  # magic, len, incompat, compat, seq, sysid, compid, msgid lo16, hi8
+_ESC_EXTRA = bytes((CRC_EXTRA_ESC_STATUS,))
+_I32 = (-(2**31), 2**31 - 1)
+ZERO4 = (0.0, 0.0, 0.0, 0.0)
 _INF = math.inf
 
 
@@ -114,6 +125,18 @@ class HilCodec:
                                      (_f32(a[0]), _f32(a[1]), _f32(a[2])), (_f32(g[0]), _f32(g[1]), _f32(g[2])),
                                      (_f32(m[0]), _f32(m[1]), _f32(m[2])), _f32(s.pressure_hpa), 0.0,
                                      _f32(s.baro_alt_m), _f32(s.temperature_c), FIELDS_UPDATED)
+
+    def esc_status(self, time_usec: int, rpm: Rpm4, voltage_v: tuple[float, float, float, float] = ZERO4,
+                   current_a: tuple[float, float, float, float] = ZERO4) -> bytes:
+        """ESC_STATUS of ESCs 1-4 (index 0) at ``time_usec``: rpm as reported, voltage and current (0: not
+        measured). MAVLink 2, trailing zero bytes of the payload dropped, as pymavlink frames."""
+        payload = ESC_STATUS_PAYLOAD.pack(max(0, int(time_usec)), *(_int(r, *_I32) for r in rpm),
+                                          *(_f32(v) for v in voltage_v), *(_f32(c) for c in current_a), 0)
+        body = payload.rstrip(b"\x00") or b"\x00"
+        head = _V2_HEADER.pack(0xFD, len(body), 0, 0, self._next_seq(), self.sysid, self.compid,
+                               MSG_ID_ESC_STATUS & 0xFFFF, MSG_ID_ESC_STATUS >> 16)
+        frame = head + body
+        return frame + struct.pack("<H", crc_mcrf4xx(_ESC_EXTRA, crc_mcrf4xx(frame[1:])))
 
     def state_quaternion(self, time_usec: int, state: PlantState, accel_body_m_s2: tuple[float, float, float]) -> bytes:
         """HIL_STATE_QUATERNION: ground truth; position as lat/lon/alt about the home point."""

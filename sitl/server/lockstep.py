@@ -148,7 +148,7 @@ class _Lockstep:
                         last_tx = clock()
                         continue
             if now - last_tx >= RESEND_AFTER_S:
-                srv.send(codec.sensor(sim.time_usec, imu))
+                srv.resend_sample(imu)
                 stats.resends += 1
                 resends += 1
                 last_tx = now

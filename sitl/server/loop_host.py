@@ -69,8 +69,8 @@ class LockstepHost(LoopHost, Protocol):
     @property
     def rtt_tx_s(self) -> list[float]: ...  # appended: when each measured sample was sent
 
-    def send(self, data: bytes) -> None:
-        """Send ``data`` to the peer (a resent HIL_SENSOR)."""
+    def resend_sample(self, imu: ImuSample) -> None:
+        """Send the current sample's HIL_SENSOR again (and its ESC_STATUS, if the plant sends them)."""
 
 
 class FreeRunHost(LoopHost, Protocol):

@@ -8,7 +8,13 @@ log. Exit 0 at the end of ``--duration`` simulated seconds or on
 SIGINT/SIGTERM (a second signal forces exit 128 + the signal, 130 for Ctrl-C).
 
 Per step the plant sends HIL_STATE_QUATERNION (ground truth, decimated to
-``--truth-hz``) then HIL_SENSOR, and HEARTBEAT at 1 Hz of wall time.
+``--truth-hz``) then HIL_SENSOR, and HEARTBEAT at 1 Hz of wall time. When
+the vehicle's ``esc_telemetry`` is enabled, each HIL_SENSOR (resends too)
+is preceded by one ESC_STATUS (sitl/plant/esc_telemetry.py: the rotor rpm
+as bidirectional DShot reports it, ``delay_s`` old and noisy; voltage and
+current 0), so the report is there when the sample triggers the daemon's
+step; the truth log then also has the true rotor speeds (o1..o4). Without
+it nothing of this is sent or logged.
 
 Lockstep (default): exactly one physics step per HIL_ACTUATOR_CONTROLS,
 then the next HIL_SENSOR, resent after 100 ms without an answer; the loop is
@@ -57,6 +63,7 @@ from typing import Any
 from autopilot.config.schema import ConfigError
 from autopilot.realtime import apply_rt_priority
 from sitl.plant import dynamics as plant
+from sitl.plant.esc_telemetry import EscTelemetry, Rpm4
 from sitl.plant.link_fates import SimTimeLink
 from sitl.plant.rotors import Motors
 from sitl.plant.sensors import ImuSample
@@ -94,6 +101,9 @@ class PlantServer:
         self.tx: LossyLink[bytes] | None = LossyLink(imp, 0, hold_s) if wall else None
         self.rx: LossyLink[Any] | None = LossyLink(imp, 1, hold_s) if wall else None
         self.sim_link: SimTimeLink | None = None  # lockstep impairments, from the first armed answer on
+        esc = self.sim.model.vehicle.esc_telemetry
+        self.esc = EscTelemetry(esc, self.sim.seed) if esc.enabled else None
+        self.esc_rpm: Rpm4 = (0, 0, 0, 0)  # the report sent with the current sample
         self.truth = TruthLog(None)  # the --truth-log file once serve() opened it
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
@@ -107,7 +117,7 @@ class PlantServer:
     def serve(self, announce: Callable[[str], None]) -> int:
         """``announce`` gets the one stdout line tests and scripts read the port from."""
         try:
-            self.truth = TruthLog(self.cfg.truth_log)
+            self.truth = TruthLog(self.cfg.truth_log, rotor_speeds=self.esc is not None)
         except OSError as exc:
             self.sock.close()
             raise ConfigError(f"--truth-log {self.cfg.truth_log}: {exc.strerror or exc}") from None
@@ -189,6 +199,17 @@ class PlantServer:
         if self.truth_every and sim.k % self.truth_every == 0:
             accel = plant.specific_force_body_m_s2(sim.model, sim.state)
             self.send(self.codec.state_quaternion(sim.time_usec, sim.state, accel))
+        if self.esc is not None:
+            self.esc.record(sim.t_s, sim.state.rotor_speed_rad_s)
+            self.esc_rpm = self.esc.report(sim.t_s)
+            self.send(self.codec.esc_status(sim.time_usec, self.esc_rpm))
+        self.send(self.codec.sensor(sim.time_usec, imu))
+
+    def resend_sample(self, imu: ImuSample) -> None:
+        """The current HIL_SENSOR again (new seq, same time_usec), after its ESC_STATUS if there is one."""
+        sim = self.sim
+        if self.esc is not None:
+            self.send(self.codec.esc_status(sim.time_usec, self.esc_rpm))
         self.send(self.codec.sensor(sim.time_usec, imu))
 
     def _wait_for_peer(self) -> bool:
@@ -213,6 +234,8 @@ class PlantServer:
         """One physics step with ``motors`` held, logged to the truth log."""
         sim = self.sim
         t, state = sim.t_s, sim.state
+        if self.esc is not None:  # every step, sent or not, so the delayed report has its history
+            self.esc.record(t, state.rotor_speed_rad_s)
         self.truth.row(t, state, sim.advance(motors), armed, sim.last_zeta_nm)
         self.stats.steps += 1
 
