@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import time
 from dataclasses import dataclass
@@ -11,14 +12,23 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.core.flight_core import ImuInput, RefKind, Setpoint, ThrustKind
 from autopilot.core.flip import DOUBLE_FLIP
 from autopilot.core.flip_runner import FlipRunner
-from autopilot.params.vehicle_file import load_vehicle
+from autopilot.core.vehicle import ImuSpec, Vehicle
+from autopilot.params.vehicle_file import default_vehicle, load_vehicle
 from sitl.eval.offline import make_core, run_offline
 from sitl.eval.scenario import load_scenario
 from sitl.paths import CONFIG, SCENARIOS
 from sitl.plant import dynamics as plant
 from sitl.plant import rotors
+from sitl.plant.imu import chip_active
+from sitl.plant.sensors import SensorModel
+from sitl.plant.state import model_for
 
 FLIP = SCENARIOS / "double_flip_no_lag.yaml"
+# An ICM-42688-class chip on the 1 kg, 10-inch frame (issue 12): 8 kHz internal, 258 Hz anti-alias filter,
+# hover vibration ~10 m/s^2 RMS in-plane; used when config/vehicle.yaml has no IMU model of its own.
+REALISTIC_IMU = ImuSpec(vibration_accel_m_s2=7.0, vibration_gyro_rad_s=0.06, imbalance_spread=0.3, blades=2,
+                        blade_pass_ratio=0.5, lpf_hz=258.0, internal_rate_hz=8000.0, gyro_range_rad_s=34.9066,
+                        accel_range_m_s2=156.9064)
 
 
 @dataclass(frozen=True)
@@ -104,6 +114,43 @@ def bench_closed_loop(reps: int) -> list[float]:
     return rates
 
 
+def realistic_imu(v: Vehicle) -> Vehicle:
+    """``v`` with its own IMU model if it has one, else with REALISTIC_IMU."""
+    return v if chip_active(v.imu) else dataclasses.replace(v, imu=REALISTIC_IMU)
+
+
+def bench_sensors(n: int, vehicle: Vehicle) -> list[float]:
+    """One sensor sample at 500 Hz in a hover with four slightly different rotor speeds."""
+    s = dataclasses.replace(plant.hover_state(vehicle, 10.0), rotor_speed_rad_s=(560.0, 565.0, 558.0, 567.0))
+    sensors = SensorModel(vehicle.noise, 1)
+    m = model_for(vehicle)
+    return time_calls(lambda: sensors.sample(m, s, 0.002), n)
+
+
+def sensor_rows(n: int, loop_reps: int, ideal_loop: float) -> list[Row]:
+    """The sensor sample with and without the IMU chip, and the closed loop (FLIP) with it."""
+    v = load_vehicle(CONFIG / "vehicle.yaml")
+    real = realistic_imu(v)
+    ideal_imu = dataclasses.replace(v, imu=default_vehicle().imu)
+    ideal, chip = bench_sensors(n, ideal_imu), bench_sensors(n, real)
+    scn = load_scenario(FLIP)
+    scn_real = dataclasses.replace(scn, vehicle=realistic_imu(scn.vehicle))
+    loop = []
+    for _ in range(loop_reps):
+        t0 = time.perf_counter()
+        res = run_offline(scn_real, "adrc")
+        loop.append(len(res.record) / (time.perf_counter() - t0))
+    im, cm = statistics.median(ideal), statistics.median(chip)
+    lm = statistics.median(loop)
+    return [
+        Row("sensor sample, idealised IMU", im, _pct(ideal, 0.99), "us"),
+        Row("sensor sample, IMU chip (8 kHz, LPF, vibration)", cm, _pct(chip, 0.99), "us", "",
+            f"x {cm / im:.1f} idealised, +{cm - im:.1f} us"),
+        Row("closed loop in-process, IMU chip", lm, min(loop), "steps/s", "",
+            f"{100.0 * (1.0 / lm - 1.0 / ideal_loop) * ideal_loop:+.0f} % per step vs idealised"),
+    ]
+
+
 def run(quick: bool = False) -> list[Row]:
     n = 5000 if quick else 40000
     pack = bench_pack(n)
@@ -119,6 +166,7 @@ def run(quick: bool = False) -> list[Row]:
             f"x {statistics.median(pl) / pack_med:.1f} pack"),
         Row("closed loop in-process, 500 Hz", statistics.median(loop), min(loop), "steps/s",
             ">= 10,000 steps/s", f"{statistics.median(loop) / 500:.0f}x real time"),
+        *sensor_rows(n // 2, 2 if quick else 6, statistics.median(loop)),
     ]
 
 
