@@ -32,7 +32,6 @@ instant, which is where the decimation folds it.
 
 from __future__ import annotations
 
-import cmath
 import math
 import random
 
@@ -63,19 +62,19 @@ class RotorVibration:
         arms = []
         for x, y in zip(model.rx, model.ry):
             r = math.hypot(x, y)
-            arms.append(complex(y / r, -x / r) if r > 0.0 else 0j)  # across the arm, in body x + j y
+            arms.append((y / r, -x / r) if r > 0.0 else (0.0, 0.0))  # across the arm, in body x-y
         # Per rotor: imbalance, whether it turns from x towards -y (sigma = -1: s = +1), the across-arm axis.
-        self.rotors = tuple(zip(imbalance, (s > 0 for s in model.s), arms))
+        self.rotors = tuple((b, s > 0, ax, ay) for b, s, (ax, ay) in zip(imbalance, model.s, arms))
         self.speeds: Vec4 | None = None  # at the previous sample
 
     def advance(self, speeds: Vec4, dt_s: float) -> None:
         """Turn each rotor through the angle it covers over ``dt_s`` (its speed linear from the last sample)."""
         prev = self.speeds if self.speeds is not None else speeds
-        ph = self.phase
-        h = 0.5 * dt_s
-        for i in range(4):
-            p = ph[i] + h * (prev[i] + speeds[i])
-            ph[i] = p - TWO_PI * math.floor(p / TWO_PI) if p >= TWO_PI else p
+        ph, h = self.phase, 0.5 * dt_s
+        ph[0] = (ph[0] + h * (prev[0] + speeds[0])) % TWO_PI
+        ph[1] = (ph[1] + h * (prev[1] + speeds[1])) % TWO_PI
+        ph[2] = (ph[2] + h * (prev[2] + speeds[2])) % TWO_PI
+        ph[3] = (ph[3] + h * (prev[3] + speeds[3])) % TWO_PI
         self.speeds = speeds
 
     def add(self, lanes: Lanes, speeds: Vec4, lpf: ChipLowPass | None, h_s: float) -> Lanes:
@@ -83,32 +82,45 @@ class RotorVibration:
         through ``lpf`` (its samples ``h_s`` apart) if there is one.
 
         In body x + j y the rotor tone on the accelerometer is b r^2 e^(j sigma phi), filtered
-        H e^(j phi) or its conjugate; its gyro part (sigma sin phi, -cos phi) is -j times that.
+        H e^(j phi) or its conjugate; its gyro part (sigma sin phi, -cos phi) is -j times that. The
+        filter's H = 1 / (1 - x^2 + j sqrt2 x) at x = tan(theta / 2) / K is (1 - x^2 - j sqrt2 x) / (1 + x^4).
+        Plain floats: about half the cost of the same in complex numbers.
         """
         blades, inv_h2 = self.blades, self.inv_hover2
-        tan, atan2, cos, sqrt, rect = math.tan, math.atan2, math.cos, math.sqrt, cmath.rect
+        tan, cos, sin = math.tan, math.cos, math.sin
         ik = 1.0 / lpf.k if lpf is not None else 0.0
         hh = 0.5 * h_s
-        one = 0j  # sum of b r^2 e^(j sigma phi) (filtered): the rotor tones, in-plane
+        one_r = one_i = 0.0  # sum of b r^2 e^(j sigma phi) (filtered): the rotor tones, in-plane
         bp = 0.0  # sum of r^2 cos(B phi) (filtered): the blade-pass tones, along z
-        bp_arm = 0j  # the same, each about its arm's across axis
-        for w, p, (b, ccw, arm) in zip(speeds, self.phase, self.rotors):
+        arm_r = arm_i = 0.0  # the same, each about its arm's across axis
+        for w, p, (b, ccw, ax, ay) in zip(speeds, self.phase, self.rotors):
             if w <= 0.0:
                 continue
             r2 = w * w * inv_h2
-            if ik:  # H = 1 / (1 - x^2 + j sqrt2 x): |H| = 1 / sqrt(1 + x^4), lagging by atan2(sqrt2 x, 1 - x^2)
+            c, s = cos(p), sin(p)
+            if blades == 2:
+                cb, sb = c * c - s * s, 2.0 * c * s
+            else:
+                cb, sb = cos(blades * p), sin(blades * p)
+            if ik:
                 x = tan(w * hh) * ik
                 x2 = x * x
-                e = rect(b * r2 / sqrt(1.0 + x2 * x2), p - atan2(SQRT2 * x, 1.0 - x2))
+                d = b * r2 / (1.0 + x2 * x2)
+                hr, hi = (1.0 - x2) * d, -SQRT2 * x * d
+                c, s = hr * c - hi * s, hr * s + hi * c
                 x = tan(blades * w * hh) * ik
                 x2 = x * x
-                c = r2 * cos(blades * p - atan2(SQRT2 * x, 1.0 - x2)) / sqrt(1.0 + x2 * x2)
+                cb = r2 * ((1.0 - x2) * cb + SQRT2 * x * sb) / (1.0 + x2 * x2)
             else:
-                e = rect(b * r2, p)
-                c = r2 * cos(blades * p)
-            one += e.conjugate() if ccw else e
-            bp += c
-            bp_arm += c * arm
+                c, s = b * r2 * c, b * r2 * s
+                cb = r2 * cb
+            one_r += c
+            one_i += -s if ccw else s
+            bp += cb
+            arm_r += cb * ax
+            arm_i += cb * ay
         g_xy, a_xy, z = lanes
         acc, gyr, ratio = self.accel, self.gyro, self.ratio
-        return (g_xy - 1j * gyr * one + ratio * gyr * bp_arm, a_xy + acc * one, z + 1j * (ratio * acc * bp))
+        # -j (one_r + j one_i) = one_i - j one_r
+        return (g_xy + complex(gyr * (one_i + ratio * arm_r), gyr * (ratio * arm_i - one_r)),
+                a_xy + complex(acc * one_r, acc * one_i), z + complex(0.0, ratio * acc * bp))
