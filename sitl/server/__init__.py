@@ -2,7 +2,8 @@
 
 Owns the lifecycle and the socket (``serve``), the two loops (``lockstep``,
 ``free_run``) and the protocols they see the server through
-(``loop_host``), the sim-link messages (``hil_messages``), the wall-clock
+(``loop_host``), the sim-link messages (``hil_messages``: HIL_SENSOR,
+HIL_STATE_QUATERNION, HEARTBEAT, ESC_STATUS), the wall-clock
 impaired link (``lossy_link``), the options (``config``), the plant the
 options ask for (``plant_setup``), the counters (``stats``) and the
 ground-truth log (``truth_log``).
