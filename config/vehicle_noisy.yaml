@@ -1,5 +1,5 @@
-# config/vehicle.yaml with a realistic MEMS IMU and barometer (ICM-42688-class
-# gyro at 500 Hz, MS5611-class baro); used by the noise scenarios.
+# config/vehicle_ideal.yaml with a realistic MEMS IMU and barometer noise only (the levels
+# config/vehicle.yaml has; sources there): one imperfection alone, as double_flip_noisy flies it.
 mass_kg: 1.033
 gravity_m_s2: 9.81
 inertia_kg_m2: [0.00653, 0.00653, 0.010]

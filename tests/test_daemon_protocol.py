@@ -24,7 +24,7 @@ SCHEDULING_SLACK_S = 0.010  # the daemon's own clock stamps both events; this co
 
 def write_scenario(tmp: Path, name: str, body: str) -> Path:
     p = tmp / f"{name}.yaml"
-    p.write_text(f"name: {name}\nduration_s: 3600\nvehicle: {harness.REPO / 'config' / 'vehicle.yaml'}\n"
+    p.write_text(f"name: {name}\nduration_s: 3600\nvehicle: {harness.REPO / 'config' / 'vehicle_ideal.yaml'}\n"
                  f"controller_config: {harness.REPO / 'config' / 'controller.yaml'}\n{body}")
     return p
 

@@ -251,7 +251,7 @@ def test_cli_offline_record_writes_a_csv_with_the_documented_columns(tmp_path):
     assert len(lines) - 1 == len(flown("double_flip_no_lag").record)
 
 
-FILES = f"vehicle: {REPO / 'config' / 'vehicle.yaml'}\ncontroller_config: {REPO / 'config' / 'controller.yaml'}\n"
+FILES = f"vehicle: {REPO / 'config' / 'vehicle_ideal.yaml'}\ncontroller_config: {REPO / 'config' / 'controller.yaml'}\n"
 BAD_SCENARIOS = {  # case: (file text, what the message must say after the file name)
     "unknown_key": ("name: bad\nduration_s: 1.0\nwobble: 3\n", "wobble: unknown key"),
     "out_of_range": ("name: bad\nduration_s: -1.0\n", "duration_s: -1.0 s is below the minimum"),

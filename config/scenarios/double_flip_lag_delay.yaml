@@ -5,6 +5,8 @@ description: >
   25 ms motor lag and one sample of command delay; the ESO models both.
 duration_s: 3.0
 seed: 1
+# the paper's sec 4.2 experiment plus a delay (tests/test_paper_experiments.py limits)
+vehicle: ../vehicle_ideal.yaml
 motor_lag: true
 delay_steps: 1
 start: {airborne: true, altitude_m: 10.0}

@@ -12,6 +12,7 @@ description: >
   and still after the flip.
 duration_s: 5.0
 seed: 1
+vehicle: ../vehicle_ideal.yaml   # isolates the sim link's loss and jitter: nothing else imperfect
 motor_lag: true
 link: {loss: 0.1, delay_ms: 0.4, jitter_ms: 2.0, seed: 1}
 start: {airborne: true, altitude_m: 10.0}

@@ -5,6 +5,8 @@ description: >
   motors respond instantly (no lag), no noise.
 duration_s: 3.0
 seed: 1
+# the paper's sec 4.2 experiment, lag-free (tests/test_paper_experiments.py limits)
+vehicle: ../vehicle_ideal.yaml
 motor_lag: false
 start: {airborne: true, altitude_m: 10.0}
 maneuver:

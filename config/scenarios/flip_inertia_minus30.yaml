@@ -4,6 +4,8 @@ description: >
   inertia model 30 % below the plant's: parametric uncertainty.
 duration_s: 3.0
 seed: 1
+# the paper's parametric uncertainty on its vehicle (ADRC/PID ratio in the tests)
+vehicle: ../vehicle_ideal.yaml
 motor_lag: false
 model_inertia_scale: 0.7
 start: {airborne: true, altitude_m: 10.0}

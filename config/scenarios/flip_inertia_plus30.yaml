@@ -5,6 +5,7 @@ description: >
   round from flip_inertia_minus30.
 duration_s: 3.0
 seed: 1
+vehicle: ../vehicle_ideal.yaml   # the paper's parametric uncertainty on its vehicle
 motor_lag: false
 model_inertia_scale: 1.3
 start: {airborne: true, altitude_m: 10.0}

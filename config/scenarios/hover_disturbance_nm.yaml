@@ -5,6 +5,7 @@ description: >
   at the edge of its authority). No motor lag, no noise.
 duration_s: 10.0
 seed: 1
+vehicle: ../vehicle_ideal.yaml   # the paper's sec 4.1 experiment read in N m
 motor_lag: false
 start: {airborne: true, altitude_m: 10.0}
 disturbance: {kind: paper_eq12, axis: y, amplitude: 1.5, units: n_m}

@@ -5,6 +5,7 @@ description: >
   No motor lag, no noise; the ESO's ISE (eq 13) is the metric.
 duration_s: 10.0
 seed: 1
+vehicle: ../vehicle_ideal.yaml   # the paper's sec 4.1 experiment (ISE limit in the tests)
 motor_lag: false
 start: {airborne: true, altitude_m: 10.0}
 disturbance: {kind: paper_eq12, axis: y, amplitude: 1.5, units: rad_s2}

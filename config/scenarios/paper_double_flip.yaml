@@ -5,6 +5,7 @@ description: >
   25 ms motor lag in the plant, the ESO fed a model of it.
 duration_s: 3.0
 seed: 1
+vehicle: ../vehicle_ideal.yaml   # the paper's sec 4.2 experiment (tests/test_paper_experiments.py limits)
 motor_lag: true
 start: {airborne: true, altitude_m: 10.0}
 maneuver:

@@ -5,6 +5,7 @@ description: >
   modelled by the ESO.
 duration_s: 3.5
 seed: 1
+vehicle: ../vehicle_ideal.yaml   # the paper's flip with a third turn, on the paper's vehicle
 motor_lag: true
 start: {airborne: true, altitude_m: 10.0}
 maneuver: {kind: flip, start_s: 0.5, axis: pitch, turns: 3, rate_max_rad_s: 26.0}
