@@ -27,7 +27,7 @@ def format_summary(summary: FlightSummary, turns: float) -> list[str]:
         ("final attitude error (tilt)", f"{summary.final_attitude_error_deg:8.2f}", "deg", "(1 s after rotation)"),
         ("peak rate error", f"{summary.peak_rate_error_rad_s:8.3f}", "rad/s", "(during rotation)"),
         ("RMS rate error", f"{summary.rms_rate_error_rad_s:8.3f}", "rad/s", "(during rotation)"),
-        ("altitude lost", f"{summary.altitude_lost_m:8.2f}", "m", "(flip start to lowest point)"),
+        ("altitude lost", f"{summary.altitude_lost_m:8.2f}", "m", "(rotation start to lowest point)"),
         ("lowest altitude in the flip", f"{summary.min_altitude_in_flip_m:8.2f}", "m", ""),
     ]
     return [f"{name:<30} {value} {unit:<6} {note}" for name, value, unit, note in rows]

@@ -5,6 +5,10 @@ the HIL_SENSOR with time_usec = t was made from), so they join exactly on
 t. From them: the demo's result table (rotation achieved, final attitude
 error, peak and RMS rate error, altitude lost) and the paper's figures
 (w vs w_d, attitude, altitude and vertical speed, zeta^ vs zeta).
+
+Altitude lost is measured as the offline metrics measure it
+(sitl/eval/metrics.py): from the height at the start of the rotation (the
+first INCREASE row) to the lowest height until 1 s after the rotation ends.
 """
 
 from __future__ import annotations
@@ -14,6 +18,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+
+from sitl.eval.metrics import ALTITUDE_AFTER_ROTATION_S
 
 FLIP_PHASES = (1.0, 2.0, 3.0)  # INCREASE, TOP, DECREASE (autopilot.core.flip.FlipPhase)
 
@@ -35,7 +41,7 @@ class FlightSummary:
     final_attitude_error_deg: float  # tilt from level 1 s after the rotation ends (level recovery)
     peak_rate_error_rad_s: float  # |w_true - w_d| over the rotation phases
     rms_rate_error_rad_s: float
-    altitude_lost_m: float  # flip start altitude minus the lowest altitude after it
+    altitude_lost_m: float  # rotation start altitude less the lowest altitude until 1 s after the rotation
     min_altitude_in_flip_m: float  # lowest altitude from flip start to 2 s after the rotation
     flip_duration_s: float
 
@@ -73,11 +79,11 @@ def summarize(truth: dict[str, np.ndarray], record: dict[str, np.ndarray], axis:
         in_maneuver = phase >= 0.0  # the whole maneuver, recovery included: where the vehicle ends up
         rotation = float(np.degrees(np.sum(truth[w_name][it][in_maneuver]) * dt))
         first = int(np.argmax(phase >= 0.0))
-        start_alt = float(alt[first])
+        rotation_start = int(np.argmax(in_flip))  # the first INCREASE row: eq 14's T1
         last_flip = int(np.nonzero(in_flip)[0][-1])
-        window = alt[first:last_flip + int(2.0 / dt)]
-        lost = max(0.0, start_alt - float(np.min(window)))
-        min_alt = float(np.min(window))
+        after = alt[rotation_start:last_flip + round(ALTITUDE_AFTER_ROTATION_S / dt) + 1]
+        lost = max(0.0, float(alt[rotation_start]) - float(np.min(after)))
+        min_alt = float(np.min(alt[first:last_flip + int(2.0 / dt)]))
         duration = float(np.sum(in_flip) * dt)
         k = min(len(it) - 1, last_flip + int(1.0 / dt))
         final_err = float(tilt_deg(*(np.array([truth[c][it][k]]) for c in ("qw", "qx", "qy", "qz")))[0])

@@ -6,6 +6,13 @@ and ``settle_s`` later, and the largest tilt and body rate from then to the
 end of the run (a vehicle still wobbling after the maneuver). ISE follows eq 13 on one axis; its disturbance term
 is in the scenario's units reading: rad/s^2 (zeta / J) or N m.
 
+Altitude lost is the height at the start of the rotation (the flip's INCREASE
+phase, eq 14's T1) less the lowest height from then until
+``ALTITUDE_AFTER_ROTATION_S`` after the rotation ends (T4 + 1 s, or the end
+of the run if that comes first); the whole run for hover scenarios. Measured
+from the start of the climb (T0), as it once was, it read 0 for almost every
+flip: the climb buys the height the rotation then loses.
+
 ``compute_metrics`` reads a full record (sitl.eval.record.COLUMNS) or, given
 ``columns``, any table holding at least METRIC_COLUMNS (the offline loop's
 lean path keeps only those): the same arithmetic either way. ``format_table``
@@ -27,6 +34,7 @@ METRIC_COLUMNS: tuple[str, ...] = (
     "t_s", "wx", "wy", "wz", "wdx", "wdy", "wdz", "qw", "qx", "qy", "qz", "qdw", "qdx", "qdy", "qdz", "z",
     "tcx", "tcy", "tcz", "whx", "why", "whz", "zx", "zy", "zz", "zhx", "zhy", "zhz",
 )
+ALTITUDE_AFTER_ROTATION_S = 1.0  # altitude lost: the lowest point is looked for until T4 + this
 
 
 @dataclass(frozen=True)
@@ -35,7 +43,7 @@ class Metrics:
     rms_rate_error_rad_s: float
     attitude_error_deg_end: float
     attitude_error_deg_settled: float
-    altitude_lost_m: float
+    altitude_lost_m: float  # height at T1 less the lowest height until T4 + 1 s (hover: the whole run)
     rotation_deg: float  # about the maneuver axis, from the integrated true rate
     max_torque_nm: float
     torque_bound_nm: float
@@ -68,8 +76,16 @@ def _index_at(t: np.ndarray, t_s: float) -> int:
     return min(len(t) - 1, max(0, int(np.searchsorted(t, t_s - 1e-9))))
 
 
+def altitude_lost_m(t: np.ndarray, z_ned_m: np.ndarray, window_s: tuple[float, float]) -> float:
+    """Height at ``window_s[0]`` less the lowest height of the rows in ``window_s`` (ends included), >= 0."""
+    i0 = _index_at(t, window_s[0])
+    i1 = max(i0 + 1, int(np.searchsorted(t, window_s[1] + 1e-9, side="right")))
+    return max(0.0, float(np.max(z_ned_m[i0:i1]) - z_ned_m[i0]))  # NED: larger z is lower
+
+
 def compute_metrics(rec: np.ndarray, *, window_s: tuple[float, float], t_end_s: float, settle_s: float,
-                    t_start_s: float, axis: int, inertia_axis_kg_m2: float, units: str,
+                    t_start_s: float, altitude_window_s: tuple[float, float], axis: int,
+                    inertia_axis_kg_m2: float, units: str,
                     torque_bound_nm: tuple[float, float, float], dt_s: float,
                     columns: Mapping[str, int] | None = None) -> Metrics:
     col = COL if columns is None else columns
@@ -85,7 +101,7 @@ def compute_metrics(rec: np.ndarray, *, window_s: tuple[float, float], t_end_s: 
     i_set = _index_at(t, t_end_s + settle_s)
     z = rec[:, col["z"]]
     i0 = _index_at(t, t_start_s)
-    altitude_lost = max(0.0, float(np.max(z[i0:]) - z[i0]))  # NED: larger z is lower
+    altitude_lost = altitude_lost_m(t, z, altitude_window_s)
     rotation = float(np.sum(w[i0:, axis]) * dt_s)
     tc = _cols(rec, "tcx", "tcy", "tcz", col=col)
     bound = np.array(torque_bound_nm)

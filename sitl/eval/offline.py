@@ -38,7 +38,7 @@ from autopilot.core.flip import FlipPhase
 from autopilot.core.flip_runner import FlipRunner
 from autopilot.core.frames import q_from_euler, q_to_euler
 from autopilot.params.build import build_core
-from sitl.eval.metrics import METRIC_COLUMNS, Metrics, compute_metrics
+from sitl.eval.metrics import ALTITUDE_AFTER_ROTATION_S, METRIC_COLUMNS, Metrics, compute_metrics
 from sitl.eval.record import COLUMNS
 from sitl.eval.scenario import AXES, Scenario, sim_plant
 from sitl.plant.link_fates import SimLinkCounts, SimTimeLink
@@ -137,18 +137,21 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
         window = (t0 + times[1], t0 + times[4])
         t_end = t0 + times[4]
         t_start = t0
+        altitude_window = (t0 + times[1], t_end + ALTITUDE_AFTER_ROTATION_S)  # from the rotation's start
     else:
         window = (0.0, sf.duration_s)
         t_end = sf.duration_s
         t_start = 0.0
+        altitude_window = window
     if record:
         table, columns = rows, None
     else:
         table = np.array(lean, dtype=float).reshape(-1, len(METRIC_COLUMNS))
         columns = {name: i for i, name in enumerate(METRIC_COLUMNS)}
     metrics = compute_metrics(table, window_s=window, t_end_s=t_end, settle_s=man.settle_s, t_start_s=t_start,
-                              axis=axis, inertia_axis_kg_m2=inertia[axis], units=dist.units,
-                              torque_bound_nm=scn.model.torque_bounds_nm(), dt_s=dt, columns=columns)
+                              altitude_window_s=altitude_window, axis=axis, inertia_axis_kg_m2=inertia[axis],
+                              units=dist.units, torque_bound_nm=scn.model.torque_bounds_nm(), dt_s=dt,
+                              columns=columns)
     return OfflineResult(sf.name, controller, rate, metrics, rows, link.counts if link is not None else None)
 
 

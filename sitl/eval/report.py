@@ -22,7 +22,8 @@ METRICS = (  # key, title, short name, unit, tie floor (values both below it are
      "deg", 0.01),
     ("attitude_error_deg_settled", "Attitude error vs q_d settled (T4 + 0.9 s)", "settled attitude error",
      "deg", 0.01),
-    ("altitude_lost_m", "Altitude lost below the start of the maneuver", "altitude lost", "m", 0.005),
+    ("altitude_lost_m", "Altitude lost from the start of the rotation (T1) to the lowest point until T4 + 1 s",
+     "altitude lost", "m", 0.005),
     ("saturation_time_s", "Time the law's torque sits at the rotor bound", "time at torque bound", "s", 0.0021),
     ("ise", "ISE, eq 13 (observer error; scenario's units reading)", "ISE", "", 0.0),
 )
