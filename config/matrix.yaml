@@ -1,4 +1,5 @@
-# The evaluation matrix of `python -m sitl evaluate` (sitl/eval/matrix.py has the schema).
+# The evaluation matrix of `python -m sitl evaluate` (sitl/eval/matrix.py has the schema, sitl/eval/sweep.py
+# the sweeps'). The paper's scenarios fly config/vehicle_ideal.yaml, the realistic rows config/vehicle.yaml.
 # Paths are relative to this file. Every scenario is flown by every controller.
 reference: pid            # the ratio columns divide the first controller by these
 controllers:
@@ -22,9 +23,28 @@ scenarios:
   - {file: scenarios/triple_flip.yaml, label: "triple flip"}
   - {file: scenarios/roll_flip.yaml, label: "roll double flip"}
   - {file: scenarios/back_flip.yaml, label: "back-flip (negative pitch)"}
+  # The realistic profile (config/vehicle.yaml), flown by today's controller and defaults.
+  - {file: scenarios/paper_double_flip_realistic.yaml, label: "realistic vehicle: nominal double flip"}
+  - {file: scenarios/flip_disturbance_nm_realistic.yaml, label: "realistic vehicle: flip under the N m disturbance"}
+  - {file: scenarios/flip_inertia_minus30_realistic.yaml, label: "realistic vehicle: inertia model -30 %"}
 figures:
   disturbance: scenarios/paper_disturbance.yaml   # Fig 2: zeta vs zeta^ and ISE(t), sec 4.1
   flip: scenarios/paper_double_flip.yaml          # Figs 3 and 4
 acceptance:   # the issue's targets on the RMS rate error, ADRC / PID baseline
   - {scenario: flip_disturbance_nm, max_ratio: 0.35}
   - {scenario: flip_inertia_minus30, max_ratio: 0.25}
+sweeps:   # one field of the plant's vehicle stepped through values; the controllers keep their model
+  - name: gyro_noise
+    label: gyro white noise per sample
+    scenario: scenarios/paper_double_flip_realistic.yaml
+    field: noise.gyro_noise_rad_s
+    unit: rad/s
+    values: [0.0, 0.003, 0.01, 0.02, 0.03, 0.05, 0.075, 0.1]   # 0.003: the realistic profile's
+  - name: motor_current
+    label: motor current limit (torque Kt (I - I0), Kt = 0.0104 N m/A)
+    scenario: scenarios/paper_double_flip_realistic.yaml
+    field: motor.current_max_a
+    unit: A
+    values: [5.0, 10.0, 15.0, 20.0, 30.0, 40.0]   # 20 A: the realistic profile's (0.20 N m)
+    extra:
+      - {label: unlimited (idealised rotor), field: motor.kv_rpm_v, value: 0.0}

@@ -3,7 +3,8 @@
 Owns the scenario files' schema and loading (``scenario``), the offline
 closed loop (``offline``: plant + flight core, no networking), the flight
 record (``record``), the metrics (``metrics``), the evaluation matrix
-(``matrix``, flown by ``evaluate`` into ``report`` and ``figures``), the
+(``matrix``, flown by ``evaluate`` into ``report`` and ``figures``) and its
+sweeps of one plant field (``sweep``), the
 reading of a served flight back (``flight_report``) and the Monte Carlo
 campaigns (``campaign``).
 

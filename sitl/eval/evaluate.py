@@ -1,10 +1,12 @@
 """``python -m sitl evaluate``: fly a scenario x controller matrix in-process, write report.md and figures.
 
 The matrix (config/matrix.yaml, sitl/eval/matrix.py) names scenario files,
-controllers and the scenarios the paper's figures are drawn from. Each cell
-is one offline run (sitl/eval/offline.py) with its full record;
-sitl/eval/report.py turns the metrics into tables with ratio columns and
-sitl/eval/figures.py draws Figs 2-4. Runs are sequential and deterministic.
+controllers, the scenarios the paper's figures are drawn from and the
+sweeps. Each cell is one offline run (sitl/eval/offline.py) with its full
+record; sitl/eval/report.py turns the metrics into tables with ratio columns
+and sitl/eval/figures.py draws Figs 2-4. Each sweep point is one offline run
+per controller with the plant's field set (sitl/eval/sweep.py: its table and
+figure). Runs are sequential and deterministic.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from sitl.eval.matrix import Cell, MatrixFile, MatrixResult, configured, load_ma
 from sitl.eval.offline import OfflineResult, run_offline
 from sitl.eval.report import write_report
 from sitl.eval.scenario import Scenario, load_scenario
+from sitl.eval.sweep import SweepResult, SweepRow, plant_at, points
+from sitl.eval.sweep import draw as draw_sweep
 from sitl.paths import CONFIG, OUT
 
 log = logging.getLogger(__name__)
@@ -39,6 +43,22 @@ def run_matrix(matrix: MatrixFile, base: Path) -> MatrixResult:
             result = run_offline(configured(scn, ctrl), ctrl.kind)
             cells[(name, ctrl.name)] = Cell(name, ctrl.name, result)
     return MatrixResult(matrix, labels, matrix.controllers, cells, scenarios)
+
+
+def run_sweeps(matrix: MatrixFile, base: Path) -> list[SweepResult]:
+    """Every sweep of the matrix: each point flown by the sweep's controllers, the plant's field set."""
+    by_name = {c.name: c for c in matrix.controllers}
+    out = []
+    for entry in matrix.sweeps:
+        scn = load_scenario(base / entry.scenario)
+        rows = []
+        for label, value, field, set_to in points(entry):
+            at = plant_at(scn, field, set_to)
+            log.info("sweep %s: %s = %g (%s)", entry.name, field, set_to, label)
+            rows.append(SweepRow(label, value, {c: run_offline(configured(at, by_name[c]), by_name[c].kind)
+                                                for c in entry.controllers}))
+        out.append(SweepResult(entry, scn.spec.name, rows))
+    return out
 
 
 def figure_run(matrix: MatrixFile, base: Path, which: str,
@@ -63,9 +83,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def cmd_evaluate(args: argparse.Namespace) -> int:
     matrix, base = load_matrix(args.matrix)
     result = run_matrix(matrix, base)
+    result.sweeps = run_sweeps(matrix, base)
     args.out.mkdir(parents=True, exist_ok=True)
     figs = draw_figures(args.out, figure_run(matrix, base, "disturbance", result),
                         figure_run(matrix, base, "flip", result), matrix.controllers)
+    figs += [draw_sweep(args.out, s) for s in result.sweeps]
     report = write_report(args.out / "report.md", result, figs, args.matrix)
     print(f"report: {report}")
     for f in figs:

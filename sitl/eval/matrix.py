@@ -2,22 +2,24 @@
 
 The matrix names scenario files, controllers (a kind plus optional gain
 overrides, so a high-gain PID is a second baseline rather than code), the
-scenarios the paper's figures are drawn from and the acceptance ratios.
-``MatrixResult`` holds one offline run per (scenario, controller) cell; it
-is what sitl/eval/evaluate.py flies and sitl/eval/report.py and
-sitl/eval/figures.py read.
+scenarios the paper's figures are drawn from, the acceptance ratios and the
+sweeps (sitl/eval/sweep.py: one plant field stepped through values).
+``MatrixResult`` holds one offline run per (scenario, controller) cell and
+the sweeps' runs; it is what sitl/eval/evaluate.py flies and
+sitl/eval/report.py and sitl/eval/figures.py read.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from autopilot.config.schema import ConfigError, spec
 from autopilot.config.yaml_files import load_yaml
 from sitl.eval.offline import OfflineResult
-from sitl.eval.scenario import Scenario
+from sitl.eval.scenario import Scenario, load_scenario
+from sitl.eval.sweep import SweepEntry, SweepResult, check
 
 Vec3 = tuple[float, float, float]
 
@@ -56,6 +58,7 @@ class MatrixFile:
     reference: str = spec("pid", doc="controller the headline ratio divides by")
     figures: FigureSources = spec(FigureSources())
     acceptance: tuple[AcceptanceEntry, ...] = spec(())
+    sweeps: tuple[SweepEntry, ...] = spec((), doc="one plant field stepped through values (sitl/eval/sweep.py)")
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,7 @@ class MatrixResult:
     controllers: tuple[ControllerEntry, ...]
     cells: dict[tuple[str, str], Cell]
     scenarios: dict[str, Scenario]
+    sweeps: list[SweepResult] = field(default_factory=list)
 
     def metric(self, scenario: str, controller: str, key: str) -> float:
         return float(getattr(self.cells[(scenario, controller)].result.metrics, key))
@@ -85,6 +89,13 @@ def load_matrix(path: str | Path) -> tuple[MatrixFile, Path]:
         raise ConfigError(f"{path}: controllers: need at least one, with distinct names")
     if m.reference not in names:
         raise ConfigError(f"{path}: reference: {m.reference!r} is not one of {', '.join(names)}")
+    for entry in m.sweeps:
+        try:
+            check(entry, load_scenario(path.parent / entry.scenario), names)
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+    if len({e.name for e in m.sweeps}) != len(m.sweeps):
+        raise ConfigError(f"{path}: sweeps: names must be distinct (each names its figure)")
     return m, path.parent
 
 

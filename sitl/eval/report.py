@@ -13,6 +13,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from sitl.eval.matrix import MatrixResult
+from sitl.eval.sweep import section as sweep_section
 from sitl.paths import REPO
 
 METRICS = (  # key, title, short name, unit, tie floor (values both below it are a draw)
@@ -141,8 +142,12 @@ def render(res: MatrixResult, figures: list[str], matrix_path: Path) -> str:
             "rows the ESO rightly estimates the torque the wrong inertia leaves unexplained, which the "
             "plant's zeta (eq 6) does not contain, so the ISE there measures the model error, not the "
             "observer; with sensor noise it is dominated by the noise in w^.", ""]
-    if figures:
-        out += ["## Figures", ""] + [f"![{f}]({f})" for f in figures] + [""]
+    if res.sweeps:
+        out += ["## Sweeps", "", "Each point is one run per controller with one field of the plant's vehicle set; "
+                "the controllers keep the scenario's model and today's defaults.", ""] + sweep_section(res.sweeps)
+    paper_figures = [f for f in figures if not f.startswith("sweep_")]
+    if paper_figures:
+        out += ["## Figures", ""] + [f"![{f}]({f})" for f in paper_figures] + [""]
     return "\n".join(out)
 
 

@@ -1,0 +1,170 @@
+"""Sweeps of the evaluation: one scenario flown with one plant vehicle field stepped through values.
+
+A sweep is data (``sweeps:`` in config/matrix.yaml, schema ``SweepEntry``): a scenario, a vehicle field by
+its path in the vehicle file (``noise.gyro_noise_rad_s``, ``motor.current_max_a``), the values, and
+extra labelled points that set another field (the motor torque sweep's "unlimited": the idealised
+rotor). Only the plant changes; the controller keeps the scenario's model of the vehicle, so a sweep
+shows today's controller and defaults against a plant that drifts from what it assumes. Every point is
+validated at load as the vehicle file itself would be (``vehicle_with``: the same schema and bounds), so
+a bad path or value fails naming the sweep, not mid-run.
+
+This module holds the schema, the override and the results' table and figure; sitl/eval/evaluate.py
+flies the points with the matrix's controllers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from autopilot.config.schema import ConfigError, from_mapping, spec
+from autopilot.core.vehicle import Vehicle
+from autopilot.params.defs import VEHICLE_FIELDS
+from sitl.eval.offline import OfflineResult
+from sitl.eval.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    label: str = spec(doc="what the report calls the point, e.g. unlimited")
+    field: str = spec(doc="vehicle field path, e.g. motor.kv_rpm_v")
+    value: float = spec(lo=-1e9, hi=1e9, doc="its value at this point")
+
+
+@dataclass(frozen=True)
+class SweepEntry:
+    name: str = spec(doc="key, e.g. gyro_noise; the figure is sweep_<name>.png")
+    scenario: str = spec(doc="scenario file, relative to the matrix file")
+    field: str = spec(doc="plant vehicle field path, e.g. noise.gyro_noise_rad_s")
+    values: tuple[float, ...] = spec(lo=-1e9, hi=1e9, doc="the field's values, in order")
+    label: str = spec("", doc="what the swept quantity is, for the report's title and axis")
+    unit: str = spec("", doc="the field's unit, for the report")
+    extra: tuple[SweepPoint, ...] = spec((), doc="labelled points besides the values (another field set)")
+    controllers: tuple[str, ...] = spec(("adrc", "pid"), doc="matrix controller names flown at every point")
+
+
+@dataclass(frozen=True)
+class SweepRow:
+    label: str  # the value as text, or the extra point's label
+    value: float  # the swept field's value (nan for an extra point)
+    results: dict[str, OfflineResult]  # by controller name
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    entry: SweepEntry
+    scenario: str  # its name
+    rows: list[SweepRow]
+
+
+def _as_mapping(obj: Any) -> Any:
+    return {f.name: _as_mapping(getattr(obj, f.name)) for f in dataclasses.fields(obj)} \
+        if dataclasses.is_dataclass(obj) else obj
+
+
+def vehicle_with(vehicle: Vehicle, path: str, value: float) -> Vehicle:
+    """``vehicle`` with the field at ``path`` (dotted, as in the vehicle file) set to ``value``, validated by
+    the vehicle file's own schema and bounds (autopilot.params.defs.VEHICLE_FIELDS)."""
+    data = _as_mapping(vehicle)
+    node, keys = data, path.split(".")
+    for key in keys[:-1]:
+        if not isinstance(node.get(key), dict):
+            raise ConfigError(f"{path}: {key!r} is not a section of the vehicle file")
+        node = node[key]
+    if keys[-1] not in node or isinstance(node[keys[-1]], dict):
+        raise ConfigError(f"{path}: not a field of the vehicle file")
+    old = node[keys[-1]]
+    if isinstance(old, bool) and value in (0.0, 1.0):  # a switch: 0 off, 1 on
+        node[keys[-1]] = bool(value)
+    elif isinstance(old, int) and not isinstance(old, bool) and float(value).is_integer():
+        node[keys[-1]] = int(value)
+    else:
+        node[keys[-1]] = value
+    return from_mapping(Vehicle, data, fields=VEHICLE_FIELDS)
+
+
+def points(entry: SweepEntry) -> list[tuple[str, float, str, float]]:
+    """(label, swept value or nan, field, value) of every point: the values, then the extra points."""
+    out = [(f"{v:g}", float(v), entry.field, float(v)) for v in entry.values]
+    return out + [(p.label, math.nan, p.field, p.value) for p in entry.extra]
+
+
+def check(entry: SweepEntry, scn: Scenario, controllers: Sequence[str]) -> None:
+    """Fail at load, naming the sweep, on an unknown controller or a point the vehicle file would refuse."""
+    for name in entry.controllers:
+        if name not in controllers:
+            raise ConfigError(f"sweeps.{entry.name}: controller {name!r} is not one of {', '.join(controllers)}")
+    for label, _, field, value in points(entry):
+        try:
+            vehicle_with(scn.vehicle, field, value)
+        except ConfigError as exc:
+            raise ConfigError(f"sweeps.{entry.name}: point {label}: {exc}") from None
+
+
+def plant_at(scn: Scenario, field: str, value: float) -> Scenario:
+    """The scenario with its plant's ``field`` set (the motor-lag rule of the scenario kept); model untouched."""
+    return dataclasses.replace(scn, vehicle=vehicle_with(scn.vehicle, field, value))
+
+
+def _num(x: float) -> str:
+    return "nan" if not math.isfinite(x) else f"{x:.3g}"
+
+
+def table(res: SweepResult) -> list[str]:
+    """Rows = points; RMS rate error and altitude lost per controller, and the first / the second's RMS."""
+    ctrls = res.entry.controllers
+    unit = f" ({res.entry.unit})" if res.entry.unit else ""
+    cols = [f"{c} RMS (rad/s)" for c in ctrls] + ([f"{ctrls[0]}/{ctrls[1]}"] if len(ctrls) > 1 else [])
+    cols += [f"{c} altitude lost (m)" for c in ctrls]
+    lines = [f"| {res.entry.field}{unit} | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
+    for row in res.rows:
+        rms = [row.results[c].metrics.rms_rate_error_rad_s for c in ctrls]
+        ratio = [_num(rms[0] / rms[1]) if rms[1] > 0 else "-"] if len(ctrls) > 1 else []
+        lost = [f"{row.results[c].metrics.altitude_lost_m:.2f}" for c in ctrls]
+        lines.append("| " + " | ".join([row.label, *(_num(v) for v in rms), *ratio, *lost]) + " |")
+    return lines
+
+
+def section(results: Sequence[SweepResult]) -> list[str]:
+    out: list[str] = []
+    for res in results:
+        e = res.entry
+        extra = "; ".join(f"{p.label} = `{p.field}: {p.value:g}`" for p in e.extra)
+        out += [f"### RMS rate error against {e.label or e.field}", "",
+                f"`{res.scenario}` with the plant's `{e.field}` set to each value (the controller's model and "
+                "defaults unchanged)." + (f" Extra points: {extra}." if extra else ""),
+                "", *table(res), "", f"![sweep_{e.name}.png](sweep_{e.name}.png)", ""]
+    return out
+
+
+def draw(out_dir: Path, res: SweepResult) -> str:
+    """sweep_<name>.png: RMS rate error against the swept value per controller; extra points as dotted lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    name = f"sweep_{res.entry.name}.png"
+    fig, ax = plt.subplots(figsize=(7, 4))
+    swept = [r for r in res.rows if math.isfinite(r.value)]
+    for i, c in enumerate(res.entry.controllers):
+        color = f"C{i}"
+        ax.plot([r.value for r in swept], [r.results[c].metrics.rms_rate_error_rad_s for r in swept], "o-",
+                color=color, label=c)
+        for k, extra in enumerate(r for r in res.rows if not math.isfinite(r.value)):
+            ax.axhline(extra.results[c].metrics.rms_rate_error_rad_s, color=color, ls=(0, (1, 1 + k)),
+                       label=f"{c}, {extra.label}")
+    unit = f" ({res.entry.unit})" if res.entry.unit else ""
+    ax.set_xlabel(f"{res.entry.label or res.entry.field}{unit}")
+    ax.set_ylabel("RMS rate error (rad/s)")
+    ax.set_title(f"{res.scenario}: {res.entry.field}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_dir / name, dpi=90)
+    plt.close(fig)
+    return name
