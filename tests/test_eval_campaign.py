@@ -16,6 +16,7 @@ import time
 import pytest
 
 from autopilot.config.schema import ConfigError
+from autopilot.params.vehicle_file import load_vehicle
 from sitl import cli
 from sitl.eval.campaign.config import CampaignRanges, load_campaign, randomise, run_seed
 from sitl.eval.campaign.pool import make_pool_backend
@@ -40,11 +41,13 @@ def jsonl_rows(path):
 
 # --- configuration and randomisation -------------------------------------------------------------------------
 
-def test_committed_campaign_scenario_is_a_noisy_lagged_double_flip_with_criteria(cs):
+def test_committed_campaign_scenario_is_a_lagged_double_flip_on_the_realistic_vehicle_with_criteria(cs):
     scn, r = cs.scenario, cs.ranges
     assert scn.spec.maneuver.kind == "flip" and scn.spec.maneuver.turns == 2
-    assert cs.noise.gyro_noise_rad_s > 0.0 and scn.spec.motor_lag
-    assert (r.mass_scale, r.inertia_scale, r.motor_time_constant_s) == ((0.9, 1.1), (0.8, 1.2), (0.015, 0.035))
+    assert scn.vehicle == load_vehicle(REPO / "config" / "vehicle.yaml") and scn.model == scn.vehicle
+    assert cs.noise == scn.vehicle.noise and cs.noise.gyro_noise_rad_s > 0.0 and scn.spec.motor_lag
+    assert (r.mass_scale, r.inertia_scale, r.motor_time_constant_s) == ((0.9, 1.1), (0.8, 1.2), (0.015, 0.050))
+    assert r.tilt_deg == 0.5 and 0.0 < r.esc_telemetry_probability < 1.0
     c = scn.spec.criteria
     assert None not in (c.peak_rate_error_rad_s, c.rms_rate_error_rad_s, c.attitude_error_deg_end,
                         c.attitude_error_deg_settled, c.altitude_lost_m)
@@ -52,18 +55,18 @@ def test_committed_campaign_scenario_is_a_noisy_lagged_double_flip_with_criteria
 
 def test_campaign_section_does_not_change_how_the_rest_of_the_scenario_loads(cs, tmp_path):
     text = CAMPAIGN.read_text(encoding="utf-8").split("\ncampaign:")[0]
-    text = text.replace("vehicle: ../vehicle_noisy.yaml", f"vehicle: {REPO / 'config' / 'vehicle_noisy.yaml'}")
+    text = text.replace("vehicle: ../vehicle.yaml", f"vehicle: {REPO / 'config' / 'vehicle.yaml'}")
     plain = tmp_path / "plain.yaml"
     plain.write_text(text + f"\ncontroller_config: {REPO / 'config' / 'controller.yaml'}\n", encoding="utf-8")
     ref = load_scenario(plain)
     assert (cs.scenario.spec, cs.scenario.vehicle, cs.scenario.model, cs.scenario.controller) == (
-        dataclasses.replace(ref.spec, vehicle="../vehicle_noisy.yaml", controller_config="../controller.yaml"),
+        dataclasses.replace(ref.spec, vehicle="../vehicle.yaml", controller_config="../controller.yaml"),
         ref.vehicle, ref.model, ref.controller)
 
 
 def test_a_bad_campaign_section_names_the_file_and_key(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(CAMPAIGN.read_text(encoding="utf-8").replace("tilt_deg: 1.0", "tilt_deg: 1.0\n  wobble: 2"),
+    bad.write_text(CAMPAIGN.read_text(encoding="utf-8").replace("tilt_deg: 0.5", "tilt_deg: 0.5\n  wobble: 2"),
                    encoding="utf-8")
     with pytest.raises(ConfigError, match=f"{bad}: campaign.wobble: unknown key"):
         load_campaign(bad)
@@ -81,8 +84,8 @@ def test_randomised_plant_stays_in_the_ranges_and_the_controller_model_stays_nom
         scn, p = randomise(cs, run_seed(1, i))
         assert 0.9 <= p["mass_kg"] / nominal.mass_kg <= 1.1
         assert all(0.8 <= j / j0 <= 1.2 for j, j0 in zip(scn.vehicle.inertia_kg_m2, nominal.inertia_kg_m2))
-        assert 0.015 <= scn.vehicle.motor_time_constant_s <= 0.035
-        assert abs(p["roll0_deg"]) <= 1.0 and abs(p["pitch0_deg"]) <= 1.0
+        assert 0.015 <= scn.vehicle.motor_time_constant_s <= 0.050
+        assert abs(p["roll0_deg"]) <= 0.5 and abs(p["pitch0_deg"]) <= 0.5
         assert scn.model is cs.scenario.model
     assert randomise(cs, 5)[1] == randomise(cs, 5)[1]
     assert randomise(cs, 5)[1] != randomise(cs, 6)[1]

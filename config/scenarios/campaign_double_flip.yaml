@@ -1,14 +1,16 @@
 name: campaign_double_flip
 description: >
   Monte Carlo scenario (python -m sitl campaign): the paper's sec 4.2 double
-  flip (eq 14 times, w_max 26 rad/s) started at 0.1 s, flown by a noisy
-  (vehicle_noisy.yaml), lagged plant with a mild eq 12 torque disturbance,
-  0.3 N m peak (20 % of the N m stress reading). The run ends 17 ms after the
-  settled-error sample (T4 + 0.9 s). The campaign section randomises the
-  plant only; the controller keeps the nominal model (25 ms rotor lag).
-duration_s: 2.2
+  flip (eq 14 times, w_max 26 rad/s) started at 0.1 s, flown by the realistic
+  vehicle (config/vehicle.yaml: motor torque limit, battery sag, vibration,
+  IMU noise, filter and range, ESC telemetry) with a mild eq 12 torque
+  disturbance, 0.3 N m peak (20 % of the N m stress reading). The run ends
+  17 ms after T4 + 1 s, the end of the altitude-lost window. The campaign
+  section randomises the plant only; the controller keeps the nominal model
+  (25 ms rotor lag).
+duration_s: 2.3
 seed: 1
-vehicle: ../vehicle_noisy.yaml
+vehicle: ../vehicle.yaml   # the realistic profile
 motor_lag: true
 eso_motor_model: true
 # One RK4 step per 2 ms control period (the rotor lag is solved exactly, and
@@ -30,11 +32,12 @@ maneuver:
   top_s: 0.283          # the paper's T3 - T2: integrates to 12.558 rad
   hover_s: 0.417
   settle_s: 0.9
-# A noisy, lagged flip on a vehicle the controller only knows nominally:
-# looser than the noise-free lag scenario (2.0 / 0.5 / 1.0 / 0.5 / 1.0). An
-# airborne start tilted by a degree is invisible to the accelerometer (it
+# A realistic, lagged flip on a vehicle the controller only knows nominally:
+# looser than the idealised lag scenario (2.0 / 0.5 / 1.0 / 0.5 / 1.0). An
+# airborne start tilted by half a degree is invisible to the accelerometer (it
 # reads thrust only), so the initial tilt stays in the attitude error one for
-# one: the settled limit leaves room for it.
+# one: the settled limit leaves room for it. Altitude lost is measured from
+# the rotation's start (T1) to the lowest point until T4 + 1 s.
 criteria:
   peak_rate_error_rad_s: 3.0    # 12 % of w_max
   rms_rate_error_rad_s: 0.8
@@ -45,9 +48,14 @@ campaign:
   mass_scale: [0.9, 1.1]
   inertia_scale: [0.8, 1.2]            # per axis, plant only
   thrust_coef_scale: [0.95, 1.05]
-  motor_time_constant_s: [0.015, 0.035]
+  motor_time_constant_s: [0.015, 0.050]  # plant rotor lag; the controller keeps 25 ms
   disturbance_amplitude_scale: [0.0, 1.0]
   disturbance_phase_s: [0.0, 31.4159]  # one period of the eq 12 envelope sin(0.2 t)
-  tilt_deg: 1.0                        # initial roll and pitch, each U(-1, 1) deg
+  tilt_deg: 0.5                        # initial roll and pitch, each U(-0.5, 0.5) deg
   yaw_deg: 0.0
-  noise_vehicle: ../vehicle_noisy.yaml
+  noise_vehicle: null                  # the realistic profile's own noise, scaled below
+  noise_scale: [0.5, 2.0]              # every white-noise and bias-walk level
+  vibration_scale: [0.5, 2.0]          # hover VIBE ~5-19 m/s^2, inside ArduPilot's acceptable 30
+  imbalance_spread: [0.1, 0.5]         # each rotor's imbalance drawn from the run's seed within 1 +- this
+  battery_charge: [0.3, 1.0]           # from a full pack to one a pilot would land on
+  esc_telemetry_probability: 0.5       # ESC telemetry on in half the runs

@@ -2,13 +2,16 @@
 
 A campaign scenario is an ordinary scenario file plus an optional
 ``campaign:`` section (``CampaignRanges``); without the section the CLI
-defaults below apply (the issue's: mass +-10 %, inertia +-20 %, motor lag
-15-35 ms, noise on). The plant is randomised, the controller's model is not:
-it keeps the scenario's nominal vehicle, so the spread is parametric
+defaults below apply (the issue's: mass +-10 %, inertia +-20 %, rotor lag
+15-50 ms, initial tilt +-0.5 deg, noise on; the vibration, noise, battery
+and ESC-telemetry draws act on whatever the scenario's vehicle has). The
+plant is randomised, the controller's model is not: it keeps the scenario's
+nominal vehicle (its 25 ms rotor lag among it), so the spread is parametric
 uncertainty the controller has to live with.
 
 Everything a run draws comes from ``random.Random(run_seed)`` in a fixed
-order, and the same seed also seeds the sensor noise, so a run is replayed
+order (new draws are appended, so an older draw keeps its value for a seed),
+and the same seed also seeds the sensor noise and each rotor's imbalance, so a run is replayed
 from its seed alone (``python -m sitl campaign ... --replay SEED``). Run
 seeds come from the campaign seed and the run index; the same index gets the
 same seed for every controller, so ADRC and PID fly the same vehicles.
@@ -44,18 +47,27 @@ class CampaignRanges:
     mass_scale: Range = spec((0.9, 1.1), lo=0.1, hi=10.0, doc="plant mass x U(lo, hi)")
     inertia_scale: Range = spec((0.8, 1.2), lo=0.1, hi=10.0, doc="plant J per axis x U(lo, hi); model nominal")
     thrust_coef_scale: Range = spec((0.95, 1.05), lo=0.1, hi=10.0, doc="plant rotor k_f x U(lo, hi)")
-    motor_time_constant_s: Range = spec((0.015, 0.035), lo=0.0, hi=1.0, unit="s",
+    motor_time_constant_s: Range = spec((0.015, 0.050), lo=0.0, hi=1.0, unit="s",
                                         doc="plant rotor lag; the controller models the nominal one")
     disturbance_amplitude_scale: Range = spec((0.0, 1.0), lo=-100.0, hi=100.0,
                                               doc="scenario disturbance amplitude x U(lo, hi)")
     disturbance_phase_s: Range = spec((0.0, 10.0 * math.pi), lo=0.0, hi=1e4, unit="s",
                                       doc="disturbance time shift xi(t + phase); 10 pi s = the eq 12 envelope period")
-    tilt_deg: float = spec(2.0, lo=0.0, hi=30.0, unit="deg", doc="initial roll and pitch each U(-x, x)")
+    tilt_deg: float = spec(0.5, lo=0.0, hi=30.0, unit="deg", doc="initial roll and pitch each U(-x, x): the "
+                           "estimator's residual error after a settled hover")
     yaw_deg: float = spec(0.0, lo=0.0, hi=180.0, unit="deg",
                           doc="initial yaw U(-x, x); the estimator has no heading reference, so "
                           "a yaw offset shows up as attitude error vs q_d")
     noise_vehicle: str | None = spec(str(NOISY_VEHICLE), doc="plant sensor noise taken from this vehicle file "
                                      "(relative to the scenario); null = the scenario's own noise")
+    vibration_scale: Range = spec((0.5, 2.0), lo=0.0, hi=10.0, doc="plant rotor-synchronous vibration (accel and "
+                                  "gyro amplitudes) x U(lo, hi)")
+    imbalance_spread: Range = spec((0.1, 0.5), lo=0.0, hi=1.0, doc="plant imu.imbalance_spread U(lo, hi); each "
+                                   "rotor's imbalance within it is drawn by the plant from the run's seed")
+    noise_scale: Range = spec((0.5, 2.0), lo=0.0, hi=10.0, doc="every sensor noise and bias-walk level x U(lo, hi)")
+    battery_charge: Range = spec((0.3, 1.0), lo=0.0, hi=1.0, doc="plant battery.charge_start U(lo, hi): from a "
+                                 "full pack to one a pilot would land on")
+    esc_telemetry_probability: float = spec(0.5, lo=0.0, hi=1.0, doc="chance a run's ESC telemetry is on")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -136,14 +148,27 @@ def randomise(cs: CampaignScenario, seed: int) -> tuple[Scenario, dict[str, floa
     phase = _u(rng, r.disturbance_phase_s)
     roll, pitch = (rng.uniform(-r.tilt_deg, r.tilt_deg) for _ in range(2))
     yaw = rng.uniform(-r.yaw_deg, r.yaw_deg)
+    vibration = _u(rng, r.vibration_scale)
+    spread = _u(rng, r.imbalance_spread)
+    noise_scale = _u(rng, r.noise_scale)
+    charge = _u(rng, r.battery_charge)
+    telemetry = rng.random() < r.esc_telemetry_probability
+    imu = dataclasses.replace(nominal.imu, vibration_accel_m_s2=nominal.imu.vibration_accel_m_s2 * vibration,
+                              vibration_gyro_rad_s=nominal.imu.vibration_gyro_rad_s * vibration,
+                              imbalance_spread=spread)
+    noise = SensorNoise(*(level * noise_scale for level in dataclasses.astuple(cs.noise)))
     plant = dataclasses.replace(nominal, mass_kg=mass, inertia_kg_m2=inertia, thrust_coef_n_s2=k_f,
-                                motor_time_constant_s=tau_m, noise=cs.noise)
+                                motor_time_constant_s=tau_m, noise=noise, imu=imu,
+                                battery=dataclasses.replace(nominal.battery, charge_start=charge),
+                                esc_telemetry=dataclasses.replace(nominal.esc_telemetry, enabled=telemetry))
     r0, p0, y0 = (math.degrees(a) for a in q_to_euler(sf.start.q()))
     start = dataclasses.replace(sf.start, attitude_deg=(r0 + roll, p0 + pitch, _wrap_deg(y0 + yaw)))
     spec_ = dataclasses.replace(sf, start=start, disturbance=dataclasses.replace(sf.disturbance, amplitude=amp))
     params = {"mass_kg": mass, "jxx": inertia[0], "jyy": inertia[1], "jzz": inertia[2], "thrust_coef_n_s2": k_f,
               "motor_time_constant_s": tau_m, "disturbance_amplitude": amp, "disturbance_phase_s": phase,
-              "roll0_deg": roll, "pitch0_deg": pitch, "yaw0_deg": yaw}
+              "roll0_deg": roll, "pitch0_deg": pitch, "yaw0_deg": yaw, "vibration_scale": vibration,
+              "imbalance_spread": spread, "noise_scale": noise_scale, "battery_charge": charge,
+              "esc_telemetry": float(telemetry)}
     return dataclasses.replace(scn, spec=spec_, vehicle=plant), params
 
 

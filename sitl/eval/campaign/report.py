@@ -18,7 +18,9 @@ UNITS = {"peak_rate_error_rad_s": "rad/s", "rms_rate_error_rad_s": "rad/s", "att
          "attitude_error_deg_settled": "deg", "altitude_lost_m": "m", "saturation_time_s": "s",
          "max_torque_nm": "N m", "rotation_deg": "deg"}
 PARAM_SHORT = (("mass_kg", "m", "{:.3f} kg"), ("jyy", "Jyy", "{:.5f}"), ("motor_time_constant_s", "tau_m", "{:.4f} s"),
-               ("thrust_coef_n_s2", "k_f", "{:.3g}"), ("disturbance_amplitude", "A", "{:.3f}"))
+               ("thrust_coef_n_s2", "k_f", "{:.3g}"), ("disturbance_amplitude", "A", "{:.3f}"),
+               ("vibration_scale", "vibration x", "{:.2f}"), ("noise_scale", "noise x", "{:.2f}"),
+               ("battery_charge", "charge", "{:.2f}"), ("esc_telemetry", "ESC telemetry", "{:.0f}"))
 
 
 def _pct(x: float) -> str:
