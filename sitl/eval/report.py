@@ -13,6 +13,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from sitl.eval.matrix import MatrixResult
+from sitl.eval.sweep import section as sweep_section
 from sitl.paths import REPO
 
 METRICS = (  # key, title, short name, unit, tie floor (values both below it are a draw)
@@ -22,7 +23,8 @@ METRICS = (  # key, title, short name, unit, tie floor (values both below it are
      "deg", 0.01),
     ("attitude_error_deg_settled", "Attitude error vs q_d settled (T4 + 0.9 s)", "settled attitude error",
      "deg", 0.01),
-    ("altitude_lost_m", "Altitude lost below the start of the maneuver", "altitude lost", "m", 0.005),
+    ("altitude_lost_m", "Altitude lost from the start of the rotation (T1) to the lowest point until T4 + 1 s",
+     "altitude lost", "m", 0.005),
     ("saturation_time_s", "Time the law's torque sits at the rotor bound", "time at torque bound", "s", 0.0021),
     ("ise", "ISE, eq 13 (observer error; scenario's units reading)", "ISE", "", 0.0),
 )
@@ -140,8 +142,12 @@ def render(res: MatrixResult, figures: list[str], matrix_path: Path) -> str:
             "rows the ESO rightly estimates the torque the wrong inertia leaves unexplained, which the "
             "plant's zeta (eq 6) does not contain, so the ISE there measures the model error, not the "
             "observer; with sensor noise it is dominated by the noise in w^.", ""]
-    if figures:
-        out += ["## Figures", ""] + [f"![{f}]({f})" for f in figures] + [""]
+    if res.sweeps:
+        out += ["## Sweeps", "", "Each point is one run per controller with one field of the plant's vehicle set; "
+                "the controllers keep the scenario's model and today's defaults.", ""] + sweep_section(res.sweeps)
+    paper_figures = [f for f in figures if not f.startswith("sweep_")]
+    if paper_figures:
+        out += ["## Figures", ""] + [f"![{f}]({f})" for f in paper_figures] + [""]
     return "\n".join(out)
 
 
