@@ -47,4 +47,5 @@ sweeps:   # one field of the plant's vehicle stepped through values; the control
     unit: A
     values: [5.0, 10.0, 15.0, 20.0, 30.0, 40.0]   # 20 A: the realistic profile's (0.20 N m)
     extra:
-      - {label: unlimited (idealised rotor), field: motor.kv_rpm_v, value: 0.0}
+      # 200 A (the bound), Kt x 199.5 A = 2.07 N m: the torque never limits (the pack still sags under the current the lag draws)
+      - {label: 200 A (no torque limit), field: motor.current_max_a, value: 200.0}

@@ -81,7 +81,8 @@ def test_vehicle_with_sets_one_nested_field_through_the_vehicle_files_schema():
     v = load_vehicle(IDEAL)
     assert vehicle_with(v, "noise.gyro_noise_rad_s", 0.02).noise.gyro_noise_rad_s == 0.02
     assert vehicle_with(v, "motor.current_max_a", 5.0).motor.current_max_a == 5.0
-    assert vehicle_with(v, "battery.cells", 4.0).battery.cells == 4  # an integer field stays one
+    real = load_vehicle(IDEAL.parent / "vehicle.yaml")  # a pack needs a motor and a capacity: the realistic one
+    assert vehicle_with(real, "battery.cells", 6.0).battery.cells == 6  # an integer field stays one
     assert vehicle_with(v, "motor.esc_brake", 1.0).motor.esc_brake is True  # a switch: 0 off, 1 on
     assert vehicle_with(v, "mass_kg", 1.2).mass_kg == 1.2
     assert vehicle_with(v, "noise.gyro_noise_rad_s", 0.02).motor == v.motor  # nothing else moves
@@ -130,6 +131,6 @@ def test_the_committed_matrix_has_the_realistic_rows_and_the_issues_sweeps():
     gyro, motor = sweeps["gyro_noise"], sweeps["motor_current"]
     assert gyro.field == "noise.gyro_noise_rad_s" and (min(gyro.values), max(gyro.values)) == (0.0, 0.1)
     assert motor.field == "motor.current_max_a" and (min(motor.values), max(motor.values)) == (5.0, 40.0)
-    assert [(p.field, p.value) for p in motor.extra] == [("motor.kv_rpm_v", 0.0)]  # unlimited: the idealised rotor
+    assert [(p.field, p.value) for p in motor.extra] == [("motor.current_max_a", 200.0)]  # no torque limit
     for s in (gyro, motor):
         assert s.controllers == ("adrc", "pid") and "realistic" in s.scenario

@@ -88,12 +88,13 @@ def test_classify_takes_the_fast_path_and_falls_back_to_pymavlink():
 
 
 def test_truth_log_flushes_whole_rows_once_a_second_and_on_close(tmp_path):
+    from autopilot.params.vehicle_file import default_vehicle
     from sitl.plant.dynamics import ground_state
 
     now = [0.0]
     path = tmp_path / "t.csv"
     log = TruthLog(path, clock=lambda: now[0])
-    state = ground_state(None)
+    state = ground_state(default_vehicle())
     log.row(0.0, state, OFF, False)
     log.row(0.002, state, OFF, False)
     assert path.read_text().count("\n") == 1  # header only: rows wait for the flush

@@ -2,8 +2,7 @@
 
 A sweep is data (``sweeps:`` in config/matrix.yaml, schema ``SweepEntry``): a scenario, a vehicle field by
 its path in the vehicle file (``noise.gyro_noise_rad_s``, ``motor.current_max_a``), the values, and
-extra labelled points that set another field (the motor torque sweep's "unlimited": the idealised
-rotor). Only the plant changes; the controller keeps the scenario's model of the vehicle, so a sweep
+extra labelled points (the motor torque sweep's "no torque limit", at 200 A). Only the plant changes; the controller keeps the scenario's model of the vehicle, so a sweep
 shows today's controller and defaults against a plant that drifts from what it assumes. Every point is
 validated at load as the vehicle file itself would be (``vehicle_with``: the same schema and bounds), so
 a bad path or value fails naming the sweep, not mid-run.
@@ -30,7 +29,7 @@ from sitl.eval.scenario import Scenario
 
 @dataclass(frozen=True)
 class SweepPoint:
-    label: str = spec(doc="what the report calls the point, e.g. unlimited")
+    label: str = spec(doc="what the report calls the point, e.g. no torque limit")
     field: str = spec(doc="vehicle field path, e.g. motor.kv_rpm_v")
     value: float = spec(lo=-1e9, hi=1e9, doc="its value at this point")
 
