@@ -12,28 +12,23 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.core.flight_core import ImuInput, RefKind, Setpoint, ThrustKind
 from autopilot.core.flip import DOUBLE_FLIP
 from autopilot.core.flip_runner import FlipRunner
-from autopilot.core.vehicle import BatterySpec, ImuSpec, MotorSpec, Vehicle
-from autopilot.params.vehicle_file import default_vehicle, load_vehicle
+from autopilot.core.vehicle import Vehicle
+from autopilot.params.vehicle_file import load_vehicle
 from sitl.eval.offline import make_core, run_offline
 from sitl.eval.scenario import load_scenario
 from sitl.paths import CONFIG, SCENARIOS
 from sitl.plant import dynamics as plant
 from sitl.plant import rotors
-from sitl.plant.imu import chip_active
 from sitl.plant.sensors import SensorModel
 from sitl.plant.state import model_for
 
 FLIP = SCENARIOS / "double_flip_no_lag.yaml"
-LAG_FLIP = SCENARIOS / "paper_double_flip.yaml"  # the paper's flip with its 25 ms rotor lag
-# A 2212-class motor (Kv 920, 20 A) and a 4S 3 Ah pack at 90 %, 25 mOhm: the plant's motor and battery on
-# (sitl/plant/motor.py, battery.py), as issue 12 proposes them for config/vehicle.yaml.
-MOTOR_2212 = MotorSpec(kv_rpm_v=920.0, current_max_a=20.0, no_load_current_a=0.5, esc_brake=False)
-PACK_4S = BatterySpec(cells=4, capacity_ah=3.0, internal_resistance_ohm=0.025, charge_start=0.9)
-# An ICM-42688-class chip on the 1 kg, 10-inch frame (issue 12): 8 kHz internal, 258 Hz anti-alias filter,
-# hover vibration ~10 m/s^2 RMS in-plane; used when config/vehicle.yaml has no IMU model of its own.
-REALISTIC_IMU = ImuSpec(vibration_accel_m_s2=7.0, vibration_gyro_rad_s=0.06, imbalance_spread=0.3, blades=2,
-                        blade_pass_ratio=0.5, lpf_hz=258.0, internal_rate_hz=8000.0, gyro_range_rad_s=34.9066,
-                        accel_range_m_s2=156.9064)
+# The paper's lagged double flip on each profile: config/vehicle_ideal.yaml and config/vehicle.yaml (motor
+# torque limit, braking ESC, battery sag, IMU chip with vibration, ESC telemetry). Issue 12: at most +40 %.
+PROFILE_FLIPS = (("ideal", SCENARIOS / "paper_double_flip.yaml"),
+                 ("realistic", SCENARIOS / "paper_double_flip_realistic.yaml"))
+IDEAL_VEHICLE = CONFIG / "vehicle_ideal.yaml"
+REAL_VEHICLE = CONFIG / "vehicle.yaml"
 
 
 @dataclass(frozen=True)
@@ -94,8 +89,8 @@ def bench_controller(n: int) -> list[float]:
     return samples
 
 
-def bench_plant(n: int) -> list[float]:
-    v = load_vehicle(CONFIG / "vehicle.yaml")
+def bench_plant(n: int, vehicle_file=IDEAL_VEHICLE) -> list[float]:  # type: ignore[no-untyped-def]
+    v = load_vehicle(vehicle_file)
     s = plant.hover_state(v, 10.0)
     u = rotors.hover_command(v)
     cmd = (u, u * 1.01, u, u * 0.99)
@@ -119,24 +114,17 @@ def bench_closed_loop(reps: int) -> list[float]:
     return rates
 
 
-def bench_closed_loop_motor(reps: int) -> tuple[list[float], list[float]]:
-    """us per step of the in-process loop on the paper's lagged double flip: (idealised rotors, the same
-    vehicle with the motor and pack on), the two runs interleaved so that the machine's load hits both."""
-    scn = load_scenario(LAG_FLIP)
-    real = dataclasses.replace(scn, vehicle=dataclasses.replace(scn.vehicle, motor=MOTOR_2212, battery=PACK_4S))
-    ideal_us: list[float] = []
-    real_us: list[float] = []
+def bench_profiles(reps: int) -> dict[str, list[float]]:
+    """us per step of the in-process loop (plant, sensors, core, record) on PROFILE_FLIPS, flown by ADRC;
+    the profiles interleaved, so that whatever else the machine does hits both."""
+    scns = [(name, load_scenario(path)) for name, path in PROFILE_FLIPS]
+    out: dict[str, list[float]] = {name: [] for name, _ in scns}
     for _ in range(reps):
-        for s, out in ((scn, ideal_us), (real, real_us)):
+        for name, scn in scns:
             t0 = time.perf_counter()
-            res = run_offline(s, "adrc")
-            out.append((time.perf_counter() - t0) / len(res.record) * 1e6)
-    return ideal_us, real_us
-
-
-def realistic_imu(v: Vehicle) -> Vehicle:
-    """``v`` with its own IMU model if it has one, else with REALISTIC_IMU."""
-    return v if chip_active(v.imu) else dataclasses.replace(v, imu=REALISTIC_IMU)
+            res = run_offline(scn, "adrc")
+            out[name].append((time.perf_counter() - t0) / len(res.record) * 1e6)
+    return out
 
 
 def bench_sensors(n: int, vehicle: Vehicle) -> list[float]:
@@ -147,27 +135,23 @@ def bench_sensors(n: int, vehicle: Vehicle) -> list[float]:
     return time_calls(lambda: sensors.sample(m, s, 0.002), n)
 
 
-def sensor_rows(n: int, loop_reps: int, ideal_loop: float) -> list[Row]:
-    """The sensor sample with and without the IMU chip, and the closed loop (FLIP) with it."""
-    v = load_vehicle(CONFIG / "vehicle.yaml")
-    real = realistic_imu(v)
-    ideal_imu = dataclasses.replace(v, imu=default_vehicle().imu)
-    ideal, chip = bench_sensors(n, ideal_imu), bench_sensors(n, real)
-    scn = load_scenario(FLIP)
-    scn_real = dataclasses.replace(scn, vehicle=realistic_imu(scn.vehicle))
-    loop = []
-    for _ in range(loop_reps):
-        t0 = time.perf_counter()
-        res = run_offline(scn_real, "adrc")
-        loop.append(len(res.record) / (time.perf_counter() - t0))
-    im, cm = statistics.median(ideal), statistics.median(chip)
-    lm = statistics.median(loop)
+def profile_rows(n: int, reps: int, pack_med: float) -> list[Row]:
+    """The plant step, the sensor sample and the closed loop on both profiles."""
+    ideal_v, real_v = load_vehicle(IDEAL_VEHICLE), load_vehicle(REAL_VEHICLE)
+    pl_real = bench_plant(n, REAL_VEHICLE)
+    s_ideal, s_real = bench_sensors(n, ideal_v), bench_sensors(n, real_v)
+    loop = bench_profiles(reps)
+    li, lr = statistics.median(loop["ideal"]), statistics.median(loop["realistic"])
+    im, cm = statistics.median(s_ideal), statistics.median(s_real)
     return [
-        Row("sensor sample, idealised IMU", im, _pct(ideal, 0.99), "us"),
-        Row("sensor sample, IMU chip (8 kHz, LPF, vibration)", cm, _pct(chip, 0.99), "us", "",
-            f"x {cm / im:.1f} idealised, +{cm - im:.1f} us"),
-        Row("closed loop in-process, IMU chip", lm, min(loop), "steps/s", "",
-            f"{100.0 * (1.0 / lm - 1.0 / ideal_loop) * ideal_loop:+.0f} % per step vs idealised"),
+        Row("plant step, realistic (motor, battery)", statistics.median(pl_real), _pct(pl_real, 0.99), "us", "",
+            f"x {statistics.median(pl_real) / pack_med:.1f} pack"),
+        Row("sensor sample, ideal IMU", im, _pct(s_ideal, 0.99), "us"),
+        Row("sensor sample, realistic IMU chip", cm, _pct(s_real, 0.99), "us", "",
+            f"x {cm / im:.1f} ideal, +{cm - im:.1f} us"),
+        Row("closed loop, paper flip, ideal profile", li, max(loop["ideal"]), "us/step"),
+        Row("closed loop, paper flip, realistic profile", lr, max(loop["realistic"]), "us/step",
+            "<= 1.40 x ideal", f"x {lr / li:.2f} ideal"),
     ]
 
 
@@ -178,19 +162,15 @@ def run(quick: bool = False) -> list[Row]:
     ctrl = bench_controller(n)
     pl = bench_plant(n // 2)
     loop = bench_closed_loop(2 if quick else 6)
-    ideal_us, real_us = bench_closed_loop_motor(3 if quick else 6)
-    ratio = statistics.median(real_us) / statistics.median(ideal_us)
     return [
         Row("pymavlink pack HIL_ACTUATOR_CONTROLS (floor)", pack_med, _pct(pack, 0.99), "us"),
         Row("controller step (est+ref+ESO+law+alloc+motors)", statistics.median(ctrl), _pct(ctrl, 0.99), "us",
             "<= 15 us median", f"x {statistics.median(ctrl) / pack_med:.1f} pack"),
-        Row("plant step (RK4, 4 sub-steps)", statistics.median(pl), _pct(pl, 0.99), "us", "",
+        Row("plant step (RK4, 4 sub-steps), ideal", statistics.median(pl), _pct(pl, 0.99), "us", "",
             f"x {statistics.median(pl) / pack_med:.1f} pack"),
         Row("closed loop in-process, 500 Hz", statistics.median(loop), min(loop), "steps/s",
             ">= 10,000 steps/s", f"{statistics.median(loop) / 500:.0f}x real time"),
-        Row("closed loop, lagged flip, motor + battery on", statistics.median(real_us), max(real_us), "us/step",
-            "<= 1.40 x ideal", f"x {ratio:.2f} ideal ({statistics.median(ideal_us):.1f} us/step)"),
-        *sensor_rows(n // 2, 2 if quick else 6, statistics.median(loop)),
+        *profile_rows(n // 2, 3 if quick else 8, pack_med),
     ]
 
 

@@ -10,9 +10,10 @@ import functools
 import numpy as np
 import pytest
 
+from autopilot.core.flip import ALTITUDE_AFTER_ROTATION_S
 from sitl.eval.campaign.run import CRITERIA, judge
 from sitl.eval.flight_report import summarize
-from sitl.eval.metrics import ALTITUDE_AFTER_ROTATION_S, altitude_lost_m
+from sitl.eval.metrics import altitude_lost_m
 from sitl.eval.offline import run_offline
 from sitl.eval.record import COL
 from sitl.eval.scenario import Scenario, load_scenario

@@ -80,3 +80,21 @@ def test_flip_request_defaults_are_flipspecs_and_bad_combinations_raise() -> Non
     assert (spec.rate_max_rad_s, spec.ramp_up_s, spec.elevation_s, spec.thrust_elevation) == (26.0, 0.2, 0.5, 1.8)
     with pytest.raises(ValueError, match="shorter than the ramps"):
         FlipRequest(axis=0, turns=0.2, rate_max_rad_s=50.0).spec()
+
+
+def test_flip_monitor_measures_altitude_lost_from_the_rotation_start_to_1_s_after_it_ends() -> None:
+    """As sitl/eval/metrics.py does: the climb of ELEVATION does not hide the loss (the old monitor read
+    0 m here), and a dip after T4 + 1 s (the hover that follows) is not the flip's."""
+    monitor = FlipMonitor(1, start_altitude_m=5.0)
+
+    def pos(t_ms: int, alt: float) -> SimpleNamespace:
+        return SimpleNamespace(get_type=lambda: "LOCAL_POSITION_NED", z=-alt, time_boot_ms=t_ms)
+
+    def text(s: str) -> SimpleNamespace:
+        return SimpleNamespace(get_type=lambda: "STATUSTEXT", text=s)
+
+    for msg in (text("FLIP: start +2 turn(s) axis p"), pos(1000, 5.0), text("FLIP: ELEVATION"), pos(1400, 5.6),
+                text("FLIP: INCREASE"), pos(1600, 5.4), pos(1900, 5.1), text("FLIP: HOVER"), pos(2200, 5.2),
+                pos(2800, 5.05), text("FLIP: complete, level"), pos(2900, 5.3), pos(3000, 4.0)):
+        monitor(msg)
+    assert monitor.result().altitude_loss_m == pytest.approx(5.6 - 5.05)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import random
 import statistics
 
 import pytest
@@ -15,7 +16,7 @@ from autopilot.daemon.sim_link import ABS_PRESSURE_BIT, baro_altitude_m
 from autopilot.mavlink import codec
 from autopilot.params.vehicle_file import default_vehicle
 from sitl.plant import dynamics as plant
-from sitl.plant.sensors import EARTH_FIELD_NED_GAUSS, ImuSample, SensorModel
+from sitl.plant.sensors import EARTH_FIELD_NED_GAUSS, ImuSample, SensorModel, gauss3
 from sitl.plant.state import PlantState
 
 DT_S = 0.002
@@ -121,3 +122,15 @@ def test_the_daemon_reads_a_pressure_only_sample_as_the_plants_altitude():
         assert hs is not None
         # float32 on the wire: 1e-7 of ~700 hPa is ~1 cm of altitude
         assert baro_altitude_m(hs) == pytest.approx(s.baro_alt_m, abs=0.05)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_three_draws_at_once_are_random_gauss_own_numbers_and_leave_its_stream_as_it_was(seed):
+    """gauss3 is the sample's fast path for three rng.gauss(0, std) draws: the same numbers, and a gauss or
+    random call after it (the barometer, the next sample) goes on exactly as after three gauss calls."""
+    ours, ref = random.Random(seed), random.Random(seed)
+    for k in range(30):
+        if k % 4 == seed % 4:  # an odd draw between: gauss3 must start from a held spare as well
+            assert ours.gauss(0.0, 0.7) == ref.gauss(0.0, 0.7)
+        assert gauss3(ours, 0.3) == (ref.gauss(0.0, 0.3), ref.gauss(0.0, 0.3), ref.gauss(0.0, 0.3))
+    assert (ours.gauss(0.0, 1.0), ours.random()) == (ref.gauss(0.0, 1.0), ref.random())

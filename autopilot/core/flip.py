@@ -20,6 +20,10 @@ from dataclasses import dataclass
 
 from autopilot.core.frames import ZERO3, Vec3
 
+# Altitude lost by a flip: from the height where the rotation starts (T1) to the lowest point until this long
+# after it ends (T4 + 1 s). The offline metrics, the campaign, the demo's summary and `gcs flip` all use it.
+ALTITUDE_AFTER_ROTATION_S = 1.0
+
 
 class FlipPhase(enum.IntEnum):
     ELEVATION = 0

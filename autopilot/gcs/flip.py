@@ -26,7 +26,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.core.flip import DOUBLE_FLIP, FlipSpec, FlipTrajectory
+from autopilot.core.flip import ALTITUDE_AFTER_ROTATION_S, DOUBLE_FLIP, FlipSpec, FlipTrajectory
 from autopilot.core.frames import Quat, q_conj, q_from_euler, q_mul, tilt_rad
 from autopilot.gcs import params
 from autopilot.gcs.errors import GcsError, Refused
@@ -70,12 +70,17 @@ class FlipRequest:
 @dataclass(frozen=True)
 class FlipResult:
     rotation_deg: float  # about the flip axis, from attitude telemetry
-    altitude_loss_m: float  # start altitude minus the lowest one seen while flipping
+    altitude_loss_m: float  # altitude at the rotation's start less the lowest until 1 s after it ends
     samples: int  # attitude samples the rotation was summed from
 
 
 class FlipMonitor:
-    """Listener summing body-axis rotation and tracking the lowest altitude while attached."""
+    """Listener summing body-axis rotation and tracking the lowest altitude while attached.
+
+    Altitude loss is measured as sitl/eval/metrics.py measures it: from the altitude where the rotation
+    starts (``FLIP: INCREASE``, eq 14's T1) to the lowest one until 1 s of vehicle time after the rotation
+    ends (``FLIP: HOVER``, T4); a streamed flip says when itself (``rotation_started``, ``rotation_ended``).
+    """
 
     def __init__(self, axis: int, start_altitude_m: float) -> None:
         self.axis = axis
@@ -86,19 +91,29 @@ class FlipMonitor:
         self.max_step_rad = 0.0  # largest rotation between two samples: near pi, the sum may have aliased
         self._q: Quat | None = None
         self._altitude_m = start_altitude_m
+        self._time_ms = 0  # LOCAL_POSITION_NED's time_boot_ms, last seen
+        self._window_end_ms: int | None = None  # set once the rotation has ended
         self._flipping = True  # until told otherwise by the vehicle's STATUSTEXT
+
+    def rotation_started(self) -> None:
+        self.start_altitude_m = self.min_altitude_m = self._altitude_m
+        self._flipping, self._window_end_ms = True, None
+
+    def rotation_ended(self) -> None:
+        self._window_end_ms = self._time_ms + round(1000.0 * ALTITUDE_AFTER_ROTATION_S)
 
     def __call__(self, m: Any) -> None:
         kind = m.get_type()
-        if kind == "STATUSTEXT" and m.text.startswith("FLIP: start"):
-            # Altitude loss counts from where the flip begins (an onboard sequence starts on the ground).
-            self.start_altitude_m = self.min_altitude_m = self._altitude_m
-            self._flipping = True
+        if kind == "STATUSTEXT" and (m.text.startswith("FLIP: start") or m.text.startswith("FLIP: INCREASE")):
+            self.rotation_started()  # (an onboard sequence starts on the ground: "start" alone is not enough)
+        elif kind == "STATUSTEXT" and m.text.startswith("FLIP: HOVER"):
+            self.rotation_ended()
         elif kind == "STATUSTEXT" and m.text.startswith("FLIP: complete"):
             self._flipping = False
         if kind == "LOCAL_POSITION_NED":
-            self._altitude_m = -m.z
-            if self._flipping:
+            self._altitude_m, self._time_ms = -m.z, int(getattr(m, "time_boot_ms", self._time_ms))
+            end = self._window_end_ms
+            if (self._flipping and end is None) or (end is not None and self._time_ms <= end):
                 self.min_altitude_m = min(self.min_altitude_m, -m.z)
         elif kind == "ATTITUDE_QUATERNION":
             q = (m.q1, m.q2, m.q3, m.q4)
@@ -164,7 +179,7 @@ async def _onboard_sequence(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> Non
                        v.timeout_s + 2.0 + req.altitude_m / 0.2)
 
 
-async def _streamed(v: Vehicle, spec: FlipSpec, hover: float) -> None:
+async def _streamed(v: Vehicle, spec: FlipSpec, hover: float, monitor: FlipMonitor) -> None:
     traj = FlipTrajectory(spec)
     att = v.attitude
     level = q_from_euler(0.0, 0.0, att.yaw_rad if att is not None else 0.0)
@@ -180,7 +195,12 @@ async def _streamed(v: Vehicle, spec: FlipSpec, hover: float) -> None:
         await enter_offboard(v)
         stream.use(flip_setpoint)  # the ACK means OFFBOARD is flying our setpoints: t = 0 of eq 14
         log.info("streaming eq 14 w_d(t) for %.2f s", traj.duration_s)
-        await asyncio.sleep(traj.duration_s)
+        t = spec.times_s()
+        await asyncio.sleep(t[1])
+        monitor.rotation_started()
+        await asyncio.sleep(t[4] - t[1])
+        monitor.rotation_ended()
+        await asyncio.sleep(traj.duration_s - t[4])
         stream.use(lambda _t: stream.attitude(level, hover))
         await asyncio.sleep(LEVEL_S)
         await v.set_mode("AUTO.LOITER", FlightMode.LOITER)
@@ -238,7 +258,7 @@ async def fly_flip(v: Vehicle, req: FlipRequest) -> FlipResult:
         log.info("flipping: %+g turn(s) about %s, %s", req.turns, ("roll", "pitch")[req.axis],
                  "streamed from the ground" if req.stream else "onboard")
         try:
-            await _streamed(v, spec, hover)
+            await _streamed(v, spec, hover, monitor)
         finally:
             remove()
         for msg_id in (M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED):

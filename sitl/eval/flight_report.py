@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sitl.eval.metrics import ALTITUDE_AFTER_ROTATION_S
+from autopilot.core.flip import ALTITUDE_AFTER_ROTATION_S
 
 FLIP_PHASES = (1.0, 2.0, 3.0)  # INCREASE, TOP, DECREASE (autopilot.core.flip.FlipPhase)
 

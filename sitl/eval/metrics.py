@@ -34,7 +34,6 @@ METRIC_COLUMNS: tuple[str, ...] = (
     "t_s", "wx", "wy", "wz", "wdx", "wdy", "wdz", "qw", "qx", "qy", "qz", "qdw", "qdx", "qdy", "qdz", "z",
     "tcx", "tcy", "tcz", "whx", "why", "whz", "zx", "zy", "zz", "zhx", "zhy", "zhz",
 )
-ALTITUDE_AFTER_ROTATION_S = 1.0  # altitude lost: the lowest point is looked for until T4 + this
 
 
 @dataclass(frozen=True)

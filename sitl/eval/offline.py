@@ -34,11 +34,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.core.flight_core import FlightCore, ImuInput, RefKind, Setpoint, ThrustKind
-from autopilot.core.flip import FlipPhase
+from autopilot.core.flip import ALTITUDE_AFTER_ROTATION_S, FlipPhase
 from autopilot.core.flip_runner import FlipRunner
 from autopilot.core.frames import q_from_euler, q_to_euler
 from autopilot.params.build import build_core
-from sitl.eval.metrics import ALTITUDE_AFTER_ROTATION_S, METRIC_COLUMNS, Metrics, compute_metrics
+from sitl.eval.metrics import METRIC_COLUMNS, Metrics, compute_metrics
 from sitl.eval.record import COLUMNS
 from sitl.eval.scenario import AXES, Scenario, sim_plant
 from sitl.plant.link_fates import SimLinkCounts, SimTimeLink

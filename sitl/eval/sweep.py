@@ -2,10 +2,11 @@
 
 A sweep is data (``sweeps:`` in config/matrix.yaml, schema ``SweepEntry``): a scenario, a vehicle field by
 its path in the vehicle file (``noise.gyro_noise_rad_s``, ``motor.current_max_a``), the values, and
-extra labelled points (the motor torque sweep's "no torque limit", at 200 A). Only the plant changes; the controller keeps the scenario's model of the vehicle, so a sweep
-shows today's controller and defaults against a plant that drifts from what it assumes. Every point is
-validated at load as the vehicle file itself would be (``vehicle_with``: the same schema and bounds), so
-a bad path or value fails naming the sweep, not mid-run.
+extra labelled points (the motor torque sweep's "no torque limit", at 200 A). Only the plant changes;
+the controller keeps the scenario's model of the vehicle, so a sweep shows today's controller and
+defaults against a plant that drifts from what it assumes. Every point is validated at load as the
+vehicle file itself would be (``vehicle_with``: the same schema and bounds), so a bad path or value
+fails naming the sweep, not mid-run.
 
 This module holds the schema, the override and the results' table and figure; sitl/eval/evaluate.py
 flies the points with the matrix's controllers.

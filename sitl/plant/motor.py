@@ -188,8 +188,23 @@ def rotor_substep(lim: MotorLimits, c: float, g: float, q0: float, free: bool, e
         om, o1 = o0 / (1.0 + t0 * o0), o0 / (1.0 + t1 * o0)
     # Never past the target: the lag takes over before it (and an instant lag's rotor stops there).
     om, o1 = (min(om, c), min(o1, c)) if o0 < c else (max(om, c), max(o1, c))
-    dm, qm, _ = accel(lim, c, om)
-    d1, q1, f1 = accel(lim, c, o1)
+    # accel(lim, c, om) and accel(lim, c, o1), inlined: this is the hot path of a flip at the limits.
+    q_hi, q_lo, it_, ijr = lim.q_max, lim.q_min, lim.inv_tau, lim.inv_jr
+    qd = kd * om * om
+    dm = (c - om) * it_ if c != om else 0.0
+    qm = jr * dm + qd
+    if qm > q_hi:
+        dm, qm = (q_hi - qd) * ijr, q_hi
+    elif qm < q_lo:
+        dm, qm = (q_lo - qd) * ijr, q_lo
+    qd = kd * o1 * o1
+    d1 = (c - o1) * it_ if c != o1 else 0.0
+    q1 = jr * d1 + qd
+    f1 = True
+    if q1 > q_hi:
+        d1, q1, f1 = (q_hi - qd) * ijr, q_hi, False
+    elif q1 < q_lo:
+        d1, q1, f1 = (q_lo - qd) * ijr, q_lo, False
     return o1 - c, q1, f1, (q0 + 4.0 * qm + q1) / 6.0, om, dm, o1, d1
 
 

@@ -38,6 +38,7 @@ from sitl.plant.imu import ImuChip, chip_active
 from sitl.plant.state import PlantModel, PlantState, model_for
 
 # A mid-latitude Earth field (about Europe), NED, gauss: 0.47 G at ~63 deg inclination.
+_TWO_PI = 2.0 * math.pi  # random.TWOPI, as gauss draws its angle
 EARTH_FIELD_NED_GAUSS: Vec3 = (0.21, 0.0, 0.42)
 # Altitude AMSL of the NED origin (the home point): what the barometer adds to the height above it. The
 # served plant's HIL_STATE_QUATERNION places its home (sitl/server/hil_messages.py) at this altitude too.
@@ -55,6 +56,25 @@ class ImuSample:
     baro_alt_m: float  # AMSL, with baro noise; consistent with pressure_hpa
     temperature_c: float
 
+
+def gauss3(rng: random.Random, std: float) -> Vec3:
+    """Three ``rng.gauss(0.0, std)`` draws in one call, the very same numbers: random.Random.gauss's
+    Box-Muller pair, its spare kept in ``gauss_next`` as gauss keeps it (CPython 3.11-3.13), so any later
+    gauss call goes on with the same stream. Half the cost of three calls: the sample's hottest draws."""
+    rand = rng.random
+    z = rng.gauss_next  # type: ignore[attr-defined]
+    x2pi = rand() * _TWO_PI
+    g2rad = math.sqrt(-2.0 * math.log(1.0 - rand()))
+    if z is None:  # a fresh pair, then a second whose spare is kept
+        a, b = math.cos(x2pi) * g2rad, math.sin(x2pi) * g2rad
+        x2pi = rand() * _TWO_PI
+        g2rad = math.sqrt(-2.0 * math.log(1.0 - rand()))
+        c = math.cos(x2pi) * g2rad
+        rng.gauss_next = math.sin(x2pi) * g2rad  # type: ignore[attr-defined]
+    else:  # the spare, then a fresh pair used up
+        a, b, c = z, math.cos(x2pi) * g2rad, math.sin(x2pi) * g2rad
+        rng.gauss_next = None  # type: ignore[attr-defined]
+    return (0.0 + a * std, 0.0 + b * std, 0.0 + c * std)
 
 class SensorModel:
     """Seeded noise and bias state for one simulated IMU + baro + mag."""
@@ -84,17 +104,15 @@ class SensorModel:
 
     def _walk(self, bias: list[float], walk: float, dt_s: float) -> None:
         if walk > 0.0 and dt_s > 0.0:
-            s = walk * math.sqrt(dt_s)
-            gauss = self._rng.gauss
-            bias[0] += gauss(0.0, s)
-            bias[1] += gauss(0.0, s)
-            bias[2] += gauss(0.0, s)
+            a, b, c = gauss3(self._rng, walk * math.sqrt(dt_s))
+            bias[0] += a
+            bias[1] += b
+            bias[2] += c
 
     def _noisy(self, truth: Vec3, bias: list[float], std: float) -> Vec3:
         if std > 0.0:
-            gauss = self._rng.gauss
-            return (truth[0] + bias[0] + gauss(0.0, std), truth[1] + bias[1] + gauss(0.0, std),
-                    truth[2] + bias[2] + gauss(0.0, std))
+            a, b, c = gauss3(self._rng, std)
+            return (truth[0] + bias[0] + a, truth[1] + bias[1] + b, truth[2] + bias[2] + c)
         return (truth[0] + bias[0], truth[1] + bias[1], truth[2] + bias[2])
 
     @property
