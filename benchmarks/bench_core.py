@@ -114,16 +114,19 @@ def bench_closed_loop(reps: int) -> list[float]:
     return rates
 
 
-def bench_profiles(reps: int) -> dict[str, list[float]]:
-    """us per step of the in-process loop (plant, sensors, core, record) on PROFILE_FLIPS, flown by ADRC;
-    the profiles interleaved, so that whatever else the machine does hits both."""
+def bench_profiles(reps: int, controller: str) -> dict[str, list[float]]:
+    """us per step of the in-process loop (plant, sensors, core, record) on PROFILE_FLIPS, flown by
+    ``controller``; the profiles interleaved, so that whatever else the machine does hits both, and the
+    ratio of each back-to-back pair under "ratio" (a VM's speed drifts between pairs more than within)."""
     scns = [(name, load_scenario(path)) for name, path in PROFILE_FLIPS]
     out: dict[str, list[float]] = {name: [] for name, _ in scns}
+    out["ratio"] = []
     for _ in range(reps):
         for name, scn in scns:
             t0 = time.perf_counter()
-            res = run_offline(scn, "adrc")
+            res = run_offline(scn, controller)
             out[name].append((time.perf_counter() - t0) / len(res.record) * 1e6)
+        out["ratio"].append(out["realistic"][-1] / out["ideal"][-1])
     return out
 
 
@@ -140,19 +143,21 @@ def profile_rows(n: int, reps: int, pack_med: float) -> list[Row]:
     ideal_v, real_v = load_vehicle(IDEAL_VEHICLE), load_vehicle(REAL_VEHICLE)
     pl_real = bench_plant(n, REAL_VEHICLE)
     s_ideal, s_real = bench_sensors(n, ideal_v), bench_sensors(n, real_v)
-    loop = bench_profiles(reps)
-    li, lr = statistics.median(loop["ideal"]), statistics.median(loop["realistic"])
     im, cm = statistics.median(s_ideal), statistics.median(s_real)
-    return [
+    rows = [
         Row("plant step, realistic (motor, battery)", statistics.median(pl_real), _pct(pl_real, 0.99), "us", "",
             f"x {statistics.median(pl_real) / pack_med:.1f} pack"),
         Row("sensor sample, ideal IMU", im, _pct(s_ideal, 0.99), "us"),
-        Row("sensor sample, realistic IMU chip", cm, _pct(s_real, 0.99), "us", "",
+        Row("sensor sample, realistic IMU chip + noise", cm, _pct(s_real, 0.99), "us", "",
             f"x {cm / im:.1f} ideal, +{cm - im:.1f} us"),
-        Row("closed loop, paper flip, ideal profile", li, max(loop["ideal"]), "us/step"),
-        Row("closed loop, paper flip, realistic profile", lr, max(loop["realistic"]), "us/step",
-            "<= 1.40 x ideal", f"x {lr / li:.2f} ideal"),
     ]
+    for controller in ("adrc", "pid"):
+        loop = bench_profiles(reps, controller)
+        li, lr = statistics.median(loop["ideal"]), statistics.median(loop["realistic"])
+        rows += [Row(f"closed loop, paper flip, ideal, {controller}", li, max(loop["ideal"]), "us/step"),
+                 Row(f"closed loop, paper flip, realistic, {controller}", lr, max(loop["realistic"]), "us/step",
+                     "<= 1.40 x ideal", f"x {statistics.median(loop['ratio']):.2f} ideal (paired median)")]
+    return rows
 
 
 def run(quick: bool = False) -> list[Row]:

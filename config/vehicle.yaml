@@ -59,7 +59,7 @@ imu:
   lpf_hz: 536.0                # ICM-42688-P anti-alias filter (datasheet sec 5.3, GYRO_AAF_DELT 12)
   # PX4's driver runs the chip at 8 kHz; 2 kHz (4 samples per output) keeps tones above 250 Hz aliasing
   # into the 500 Hz output, as any decimation does, at a quarter of the cost (the campaign's budget).
-  internal_rate_hz: 2000.0
+  internal_rate_hz: 8000.0
   gyro_range_rad_s: 34.9       # +-2000 deg/s full scale (a 26 rad/s flip is 1490 deg/s)
   accel_range_m_s2: 156.9      # +-16 g full scale (ArduPilot counts clipping at 16 g)
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import random
 import statistics
 
+import numpy as np
 import pytest
 
 from autopilot.core.atmosphere import isa_altitude_m, isa_pressure_hpa
@@ -16,7 +16,7 @@ from autopilot.daemon.sim_link import ABS_PRESSURE_BIT, baro_altitude_m
 from autopilot.mavlink import codec
 from autopilot.params.vehicle_file import default_vehicle
 from sitl.plant import dynamics as plant
-from sitl.plant.sensors import EARTH_FIELD_NED_GAUSS, ImuSample, SensorModel, gauss3
+from sitl.plant.sensors import EARTH_FIELD_NED_GAUSS, ImuSample, Normals, SensorModel
 from sitl.plant.state import PlantState
 
 DT_S = 0.002
@@ -124,13 +124,16 @@ def test_the_daemon_reads_a_pressure_only_sample_as_the_plants_altitude():
         assert baro_altitude_m(hs) == pytest.approx(s.baro_alt_m, abs=0.05)
 
 
-@pytest.mark.parametrize("seed", range(8))
-def test_three_draws_at_once_are_random_gauss_own_numbers_and_leave_its_stream_as_it_was(seed):
-    """gauss3 is the sample's fast path for three rng.gauss(0, std) draws: the same numbers, and a gauss or
-    random call after it (the barometer, the next sample) goes on exactly as after three gauss calls."""
-    ours, ref = random.Random(seed), random.Random(seed)
-    for k in range(30):
-        if k % 4 == seed % 4:  # an odd draw between: gauss3 must start from a held spare as well
-            assert ours.gauss(0.0, 0.7) == ref.gauss(0.0, 0.7)
-        assert gauss3(ours, 0.3) == (ref.gauss(0.0, 0.3), ref.gauss(0.0, 0.3), ref.gauss(0.0, 0.3))
-    assert (ours.gauss(0.0, 1.0), ours.random()) == (ref.gauss(0.0, 1.0), ref.random())
+def test_noise_draws_run_on_across_batches_as_one_seeded_stream():
+    """Normals hands out one stream in batches: the draws straddling a batch's end are the stream's next
+    ones (not a restart), a seed repeats it, and another seed does not."""
+    n = Normals.BATCH
+    a, b = Normals(7), Normals(7)
+    xs = [a.one(1.0) for _ in range(n - 1)] + list(a.three(1.0)) + [a.one(2.0)]
+    ref = np.random.Generator(np.random.PCG64(7)).standard_normal(2 * n)
+    assert xs[:n - 1] == ref[:n - 1].tolist()
+    assert xs[n - 1:n + 2] == ref[n:n + 3].tolist()  # the batch's last draw skipped: three come from the next
+    assert xs[-1] == 2.0 * ref[n + 3]
+    assert [b.one(1.0) for _ in range(5)] == ref[:5].tolist()
+    assert Normals(8).one(1.0) != ref[0]
+    assert all(type(x) is float for x in a.three(0.5))

@@ -46,7 +46,7 @@ import math
 
 from autopilot.core.frames import QUAT_IDENTITY, Quat, Vec3, q_rotate_inv
 from autopilot.core.vehicle import Vehicle
-from sitl.plant import motor
+from sitl.plant import motor, supply
 from sitl.plant.rotors import clip01, forcing, hover_rotor_speed_rad_s, lag_factors
 from sitl.plant.state import PlantModel, PlantState, model_for
 
@@ -138,9 +138,14 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
             motor.begin(lim, o3, g3, it, e_step), motor.begin(lim, o4, g4, it, e_step))
         f0 = forcing(m, o1, o2, o3, o4, d1, d2, d3, d4, ex, ey, ez)
         ideal = b1 and b2 and b3 and b4  # the lag within the limits all step: the idealised rotor's step
-        uq = 0.0  # sum over sub-steps of sum_i u_i (mean motor torque): the pack current's part
+        if not ideal:  # each rotor's path over the step, the stages the rigid body integrates with
+            g1, r1, p1 = motor.rotor_path(lim, c1, g1, q1, a1, e_half, e_full, it, h, substeps)
+            g2, r2, p2 = motor.rotor_path(lim, c2, g2, q2, a2, e_half, e_full, it, h, substeps)
+            g3, r3, p3 = motor.rotor_path(lim, c3, g3, q3, a3, e_half, e_full, it, h, substeps)
+            g4, r4, p4 = motor.rotor_path(lim, c4, g4, q4, a4, e_half, e_full, it, h, substeps)
+            uq = u1 * r1 + u2 * r2 + u3 * r3 + u4 * r4  # sum over sub-steps of sum_i u_i (mean torque)
 
-    for _ in range(substeps):
+    for k in range(0, 4 * substeps, 4):
         if lim is None or ideal:
             gm1, gm2, gm3, gm4 = g1 * e_half, g2 * e_half, g3 * e_half, g4 * e_half
             g1, g2, g3, g4 = g1 * e_full, g2 * e_full, g3 * e_full, g4 * e_full
@@ -149,13 +154,9 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
             f1 = forcing(m, c1 + g1, c2 + g2, c3 + g3, c4 + g4,
                           g1 * it, g2 * it, g3 * it, g4 * it, ex, ey, ez)
         else:
-            g1, q1, a1, r1, om1, dm1, oe1, de1 = motor.rotor_substep(lim, c1, g1, q1, a1, e_half, e_full, it, h)
-            g2, q2, a2, r2, om2, dm2, oe2, de2 = motor.rotor_substep(lim, c2, g2, q2, a2, e_half, e_full, it, h)
-            g3, q3, a3, r3, om3, dm3, oe3, de3 = motor.rotor_substep(lim, c3, g3, q3, a3, e_half, e_full, it, h)
-            g4, q4, a4, r4, om4, dm4, oe4, de4 = motor.rotor_substep(lim, c4, g4, q4, a4, e_half, e_full, it, h)
-            uq += u1 * r1 + u2 * r2 + u3 * r3 + u4 * r4
-            fm = forcing(m, om1, om2, om3, om4, dm1, dm2, dm3, dm4, ex, ey, ez)
-            f1 = forcing(m, oe1, oe2, oe3, oe4, de1, de2, de3, de4, ex, ey, ez)
+            j1, j2, j3 = k + 1, k + 2, k + 3
+            fm = forcing(m, p1[k], p2[k], p3[k], p4[k], p1[j1], p2[j1], p3[j1], p4[j1], ex, ey, ez)
+            f1 = forcing(m, p1[j2], p2[j2], p3[j2], p4[j2], p1[j3], p2[j3], p3[j3], p4[j3], ex, ey, ez)
 
         if on_ground:
             up_thrust = f0[0] * m.ground_effect_gain(pz) * (1.0 - 2.0 * (qx * qx + qy * qy))
@@ -211,9 +212,9 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
     charge, current = state.charge, state.pack_current_a
     if lim is not None:
         if ideal:  # the lag's mean torque J_r dOmega/dt + k_drag Omega^2, Omega taken linear over the step
-            uq = motor.lag_duty_torque(lim, (u1, u2, u3, u4), state.rotor_speed_rad_s,
+            uq = supply.lag_duty_torque(lim, (u1, u2, u3, u4), state.rotor_speed_rad_s,
                                        (c1 + g1, c2 + g2, c3 + g3, c4 + g4), dt_s) * substeps
-        current = motor.pack_current_a(lim, uq / substeps, u1 + u2 + u3 + u4)
+        current = supply.pack_current_a(lim, uq / substeps, u1 + u2 + u3 + u4)
         if m.pack is not None:
             charge = m.pack.drained(charge, current, dt_s)
     return PlantState(state.t_s + dt_s, (px, py, pz), (vx, vy, vz), (qw, qx, qy, qz), (wx, wy, wz),
@@ -267,10 +268,7 @@ def total_disturbance_nm(vehicle: Vehicle | PlantModel, state: PlantState, ext_t
     if motor_cmd is not None and lim is not None:
         u = (clip01(motor_cmd[0]), clip01(motor_cmd[1]), clip01(motor_cmd[2]), clip01(motor_cmd[3]))
         top = m.top_speed_rad_s(state.charge, u, o)
-        it = -lim.inv_tau
-        for i in range(4):
-            react += s[i] * motor.start(lim, o[i], o[i] - u[i] * top, it)[0]
-        react *= m.j_r
+        react = m.j_r * motor.reaction_accel(lim, o, (u[0] * top, u[1] * top, u[2] * top, u[3] * top), s)
     elif motor_cmd is not None and m.tau_m > 0.0:
         k = m.j_r / m.tau_m
         react = k * sum(s[i] * (clip01(motor_cmd[i]) * m.omega_max - o[i]) for i in range(4))

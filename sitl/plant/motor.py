@@ -24,12 +24,12 @@ pack (power through a buck converter: I_pack = u I at duty u, the normalised com
 share the 1 kg quadrotor would take its motors' 4 x 4.4 A from a 4S pack in hover; with it, 9 A
 (147 W, against 91 W of shaft power Q Omega; tests/test_battery.py works it through).
 The pack's sag and this current are one algebraic loop, solved at each step's start
-(``supplied_top_speed``).
+(sitl/plant/supply.py).
 
 Integration, exact where it can be. A step in which the torque the lag asks for stays within the limits
 all the way (``begin`` says so: the asked torque is convex in Omega along the lag's path, so its ends
 and its one interior minimum decide) is the idealised rotor's step, the very same code. Otherwise each
-RK4 sub-step of each rotor (``rotor_substep``): the lag's exact exponential while it is within the
+RK4 sub-step of each rotor (``rotor_path``): the lag's exact exponential while it is within the
 limits; at a limit, the closed form of J_r dOmega/dt = Q_lim - k_drag Omega^2 (a Riccati equation whose
 flow over a fixed time is a Moebius map of Omega: tanh for Q_max, tan for the brake, 1/(1 + b Omega t)
 for the coast, their constants computed once per sub-step length), the switch back to the lag taken at
@@ -134,6 +134,27 @@ def start(lim: MotorLimits, o: float, g: float, it: float) -> tuple[float, float
     return d, q, True
 
 
+def reaction_accel(lim: MotorLimits, o: tuple[float, float, float, float], c: tuple[float, float, float, float],
+                   s: tuple[float, ...]) -> float:
+    """sum_i s_i dOmega_i/dt at speeds ``o`` toward targets ``c`` (yaw signs ``s``): ``start``'s accelerations,
+    unrolled (the total disturbance asks for it every step)."""
+    if lim.instant:
+        return (s[0] * accel(lim, c[0], o[0])[0] + s[1] * accel(lim, c[1], o[1])[0]
+                + s[2] * accel(lim, c[2], o[2])[0] + s[3] * accel(lim, c[3], o[3])[0])
+    kd, jr, ijr, q_hi, q_lo, it = lim.k_drag, lim.j_r, lim.inv_jr, lim.q_max, lim.q_min, -lim.inv_tau
+    total = 0.0
+    for oi, ci, si in zip(o, c, s):
+        qd = kd * oi * oi
+        d = (oi - ci) * it
+        q = jr * d + qd
+        if q > q_hi:
+            d = (q_hi - qd) * ijr
+        elif q < q_lo:
+            d = (q_lo - qd) * ijr
+        total += si * d
+    return total
+
+
 def lag_within(lim: MotorLimits, c: float, g0: float, g1: float, it: float) -> bool:
     """Whether the lag's path from c + ``g0`` to c + ``g1`` asks for no torque beyond the limits, given
     that its start does not: the asked torque is convex in Omega, so its end and its least value decide."""
@@ -154,62 +175,76 @@ def begin(lim: MotorLimits, o: float, g: float, it: float, e_step: float) -> tup
     return d, q, free, free and lag_within(lim, o - g, g, g * e_step, it)
 
 
-def rotor_substep(lim: MotorLimits, c: float, g: float, q0: float, free: bool, e_half: float, e_full: float,
-                  it: float, h: float) -> Substep:
-    """One rotor over a sub-step of ``h`` toward the held target ``c``, from speed c + ``g`` where the motor
-    gives torque ``q0``, within its limits if ``free``; ``e_half``, ``e_full``, ``it`` are
-    rotors.lag_factors' (it = -1/tau_m). ``prepare(h)`` must have been called.
+def rotor_path(lim: MotorLimits, c: float, g: float, q: float, free: bool, e_half: float, e_full: float,
+               it: float, h: float, n: int) -> tuple[float, float, list[float]]:
+    """One rotor over a step of ``n`` sub-steps of ``h`` toward the held target ``c``, from speed c + ``g``
+    where the motor gives torque ``q``, within its limits if ``free`` (``begin``'s); ``e_half``, ``e_full``,
+    ``it`` are rotors.lag_factors' (it = -1/tau_m). ``prepare(h)`` must have been called. The rotor does
+    not depend on the body, so a step computes its path first, in one call.
 
-    Returns (g, Q, free, mean Q, Omega_mid, dOmega/dt_mid, Omega_end, dOmega/dt_end): the new deviation
-    from the target, motor torque and freedom at the end, the Simpson mean of the torque, and the stage
-    values the rigid body integrates with.
+    Returns (g at the end, the sum of the sub-steps' Simpson-mean motor torques, the stage values
+    [Omega_mid, dOmega/dt_mid, Omega_end, dOmega/dt_end] of each sub-step in order). In a sub-step: the
+    lag's exact exponential while its torque stays within the limits; at a limit, the closed-form flow
+    (never past the target), and the lag again from the sub-step's end if it asks for less there.
     """
-    kd, jr = lim.k_drag, lim.j_r
-    o0 = c + g
-    if free:
-        g1 = g * e_full
-        if lag_within(lim, c, g, g1, it):  # the idealised rotor's exact exponential
-            gm = g * e_half
-            om, dm, o1, d1 = c + gm, gm * it, c + g1, g1 * it
-            q1 = jr * d1 + kd * o1 * o1
-            return g1, q1, True, (q0 + 4.0 * (jr * dm + kd * om * om) + q1) / 6.0, om, dm, o1, d1
-        return _rk4(lim, c, o0, q0, h)  # reaching a limit mid-way: only a motor too weak to hold its top speed
-    w = lim.w_inf
-    if w == math.inf:  # no drag: constant acceleration (lim.flow, inlined: the hot path of a flip)
-        om, o1 = lim.flow(o0, q0 >= lim.q_max, 0), lim.flow(o0, q0 >= lim.q_max, 1)
-    elif q0 >= lim.q_max:
-        t0, t1 = lim.up
-        om, o1 = (o0 + w * t0) / (1.0 + o0 * t0 / w), (o0 + w * t1) / (1.0 + o0 * t1 / w)
-    elif lim.brake:
-        t0, t1 = lim.down
-        om, o1 = (o0 - w * t0) / (1.0 + o0 * t0 / w), (o0 - w * t1) / (1.0 + o0 * t1 / w)
-    else:
-        t0, t1 = lim.down
-        om, o1 = o0 / (1.0 + t0 * o0), o0 / (1.0 + t1 * o0)
-    # Never past the target: the lag takes over before it (and an instant lag's rotor stops there).
-    om, o1 = (min(om, c), min(o1, c)) if o0 < c else (max(om, c), max(o1, c))
-    # accel(lim, c, om) and accel(lim, c, o1), inlined: this is the hot path of a flip at the limits.
-    q_hi, q_lo, it_, ijr = lim.q_max, lim.q_min, lim.inv_tau, lim.inv_jr
-    qd = kd * om * om
-    dm = (c - om) * it_ if c != om else 0.0
-    qm = jr * dm + qd
-    if qm > q_hi:
-        dm, qm = (q_hi - qd) * ijr, q_hi
-    elif qm < q_lo:
-        dm, qm = (q_lo - qd) * ijr, q_lo
-    qd = kd * o1 * o1
-    d1 = (c - o1) * it_ if c != o1 else 0.0
-    q1 = jr * d1 + qd
-    f1 = True
-    if q1 > q_hi:
-        d1, q1, f1 = (q_hi - qd) * ijr, q_hi, False
-    elif q1 < q_lo:
-        d1, q1, f1 = (q_lo - qd) * ijr, q_lo, False
-    return o1 - c, q1, f1, (q0 + 4.0 * qm + q1) / 6.0, om, dm, o1, d1
+    kd, jr, q_hi, q_lo, inv_tau, ijr = lim.k_drag, lim.j_r, lim.q_max, lim.q_min, lim.inv_tau, lim.inv_jr
+    w, (u0, u1), (t0, t1), brake = lim.w_inf, lim.up, lim.down, lim.brake
+    stages: list[float] = []
+    total = 0.0
+    for _ in range(n):
+        o0 = c + g
+        if free:
+            g1 = g * e_full
+            if lag_within(lim, c, g, g1, it):  # the idealised rotor's exact exponential
+                gm = g * e_half
+                om, dm, o1, d1 = c + gm, gm * it, c + g1, g1 * it
+                q1 = jr * d1 + kd * o1 * o1
+                total += (q + 4.0 * (jr * dm + kd * om * om) + q1) / 6.0
+                stages += (om, dm, o1, d1)
+                g, q = g1, q1
+                continue
+            # Reaching a limit mid-way: only a motor too weak to hold its top speed.
+            g, q, free, r, om, dm, o1, d1 = _rk4(lim, c, o0, q, h)
+            total += r
+            stages += (om, dm, o1, d1)
+            continue
+        if w == math.inf:  # no drag: constant acceleration
+            om, o1 = lim.flow(o0, q >= q_hi, 0), lim.flow(o0, q >= q_hi, 1)
+        elif q >= q_hi:
+            om, o1 = (o0 + w * u0) / (1.0 + o0 * u0 / w), (o0 + w * u1) / (1.0 + o0 * u1 / w)
+        elif brake:
+            om, o1 = (o0 - w * t0) / (1.0 + o0 * t0 / w), (o0 - w * t1) / (1.0 + o0 * t1 / w)
+        else:
+            om, o1 = o0 / (1.0 + t0 * o0), o0 / (1.0 + t1 * o0)
+        # Never past the target: the lag takes over before it (and an instant lag's rotor stops there).
+        if o0 < c:
+            om, o1 = (om if om < c else c), (o1 if o1 < c else c)
+        else:
+            om, o1 = (om if om > c else c), (o1 if o1 > c else c)
+        # accel(lim, c, om) and accel(lim, c, o1), inlined: this is the hot path of a flip at the limits.
+        qd = kd * om * om
+        dm = (c - om) * inv_tau if c != om else 0.0
+        qm = jr * dm + qd
+        if qm > q_hi:
+            dm, qm = (q_hi - qd) * ijr, q_hi
+        elif qm < q_lo:
+            dm, qm = (q_lo - qd) * ijr, q_lo
+        qd = kd * o1 * o1
+        d1 = (c - o1) * inv_tau if c != o1 else 0.0
+        q1 = jr * d1 + qd
+        free = True
+        if q1 > q_hi:
+            d1, q1, free = (q_hi - qd) * ijr, q_hi, False
+        elif q1 < q_lo:
+            d1, q1, free = (q_lo - qd) * ijr, q_lo, False
+        total += (q + 4.0 * qm + q1) / 6.0
+        stages += (om, dm, o1, d1)
+        g, q = o1 - c, q1
+    return g, total, stages
 
 
 def _rk4(lim: MotorLimits, c: float, o0: float, q0: float, h: float) -> Substep:
-    """RK4 on the limited ODE over a sub-step, the general case ``rotor_substep`` leaves to it."""
+    """RK4 on the limited ODE over a sub-step, the general case ``rotor_path`` leaves to it."""
     h2 = 0.5 * h
     k1 = accel(lim, c, o0)[0]
     oa = o0 + h2 * k1
@@ -222,73 +257,3 @@ def _rk4(lim: MotorLimits, c: float, o0: float, q0: float, h: float) -> Substep:
     dm, qm, _ = accel(lim, c, om)
     d1, q1, f1 = accel(lim, c, o1)
     return o1 - c, q1, f1, (q0 + 4.0 * qm + q1) / 6.0, om, dm, o1, d1
-
-
-def supplied_top_speed(lim: MotorLimits, e_v: float, r_ohm: float, alpha: float,
-                       u: tuple[float, float, float, float], o: tuple[float, float, float, float]) -> float:
-    """The top speed w (rotor speed at command 1) on a pack of open-circuit voltage ``e_v`` and resistance
-    ``r_ohm``, rated at w = ``alpha`` V, while the rotors at speeds ``o`` start toward u_i w.
-
-    The pack's current and its voltage are one algebraic loop, solved here at the step's start, not with
-    the last step's current: that lag turns a stiff loop unstable (with 0.5 ohm on 4S the rotors alternate
-    between two speeds from step to step). Rotor i's motor gives Q_i = J_r (u_i w - o_i)/tau_m + k_drag
-    o_i^2 within its limits, the pack carries I = sum u_i (Q_i/Kt + I0), and w = alpha (E - R I): linear in w
-    for the rotors within their limits, so it is solved in closed form, the rotors at a limit held there,
-    until the set of limited rotors stops changing (a few passes at most). An instant lag's motor is at a
-    limit unless its rotor is at the target already."""
-    ikt, q_hi, q_lo, kd = lim.inv_kt, lim.q_max, lim.q_min, lim.k_drag
-    jt = lim.j_r * lim.inv_tau  # torque per rad/s of (target - speed): inf for an instant lag
-    u1, u2, u3, u4 = u
-    o1, o2, o3, o4 = o
-    if not lim.instant:  # first, all four within their limits (hover, small signals): one closed form
-        a = (u1 * u1 + u2 * u2 + u3 * u3 + u4 * u4) * jt * ikt
-        b = (lim.i0 * (u1 + u2 + u3 + u4) + ikt * (u1 * (kd * o1 - jt) * o1 + u2 * (kd * o2 - jt) * o2
-                                                   + u3 * (kd * o3 - jt) * o3 + u4 * (kd * o4 - jt) * o4))
-        w = alpha * (e_v - r_ohm * b) / (1.0 + alpha * r_ohm * a)
-        if (q_lo <= kd * o1 * o1 + jt * (u1 * w - o1) <= q_hi and q_lo <= kd * o2 * o2 + jt * (u2 * w - o2) <= q_hi
-                and q_lo <= kd * o3 * o3 + jt * (u3 * w - o3) <= q_hi
-                and q_lo <= kd * o4 * o4 + jt * (u4 * w - o4) <= q_hi):
-            return w if w > 0.0 else 0.0
-    jf = 0.0 if lim.instant else jt  # ... as the linear solve sees a rotor within its limits
-    at = [0, 0, 0, 0]  # each motor: 0 within its limits, 1 at Q_max, -1 at its lower limit
-    w = 0.0
-    for _ in range(5):
-        a, b = 0.0, lim.i0 * (u[0] + u[1] + u[2] + u[3])
-        for i in range(4):
-            if at[i] == 0:
-                a += u[i] * u[i] * jf * ikt
-                b += u[i] * (kd * o[i] - jf) * o[i] * ikt
-            else:
-                b += u[i] * (q_hi if at[i] > 0 else q_lo) * ikt
-        w = alpha * (e_v - r_ohm * b) / (1.0 + alpha * r_ohm * a)
-        if w <= 0.0:
-            return 0.0
-        moved = False
-        for i in range(4):
-            x = u[i] * w - o[i]
-            q = kd * o[i] * o[i] + (jt * x if x != 0.0 else 0.0)
-            now = 1 if q > q_hi else (-1 if q < q_lo else 0)
-            if now != at[i]:
-                at[i], moved = now, True
-        if not moved:
-            break
-    return w
-
-
-def lag_duty_torque(lim: MotorLimits, u: tuple[float, float, float, float], o0: tuple[float, float, float, float],
-                    o1: tuple[float, float, float, float], dt_s: float) -> float:
-    """sum_i u_i (mean torque) over a step the lag had within the limits, from the rotor speeds at its two
-    ends: J_r (Omega_1 - Omega_0) / dt + k_drag (Omega_0^2 + Omega_0 Omega_1 + Omega_1^2) / 3 (the mean of
-    Omega^2 with Omega linear in t, as the controller's motor model takes it)."""
-    jd, k3 = lim.j_r / dt_s, lim.k_drag / 3.0
-    a1, a2, a3, a4 = o0
-    b1, b2, b3, b4 = o1
-    return (u[0] * (jd * (b1 - a1) + k3 * (a1 * (a1 + b1) + b1 * b1))
-            + u[1] * (jd * (b2 - a2) + k3 * (a2 * (a2 + b2) + b2 * b2))
-            + u[2] * (jd * (b3 - a3) + k3 * (a3 * (a3 + b3) + b3 * b3))
-            + u[3] * (jd * (b4 - a4) + k3 * (a4 * (a4 + b4) + b4 * b4)))
-
-
-def pack_current_a(lim: MotorLimits, torque_duty_sum: float, duty_sum: float) -> float:
-    """The pack current of four motors: sum_i u_i (Q_i / Kt + I0), from sum_i u_i Q_i and sum_i u_i."""
-    return torque_duty_sum * lim.inv_kt + lim.i0 * duty_sum

@@ -18,17 +18,17 @@ reads the specific force, body FRD); noise figures come from
   all-off ``ImuSpec`` there is none and the readings are the truth plus
   noise exactly as without it. Its randomness is its own stream.
 
-The RNG is ``random.Random`` rather than numpy: one scalar draw costs about
-the same (~0.3 µs) but returns a plain float, so no np.float64 leaks into the
-tuples and message packing downstream, and the module needs no numpy.
-Zero noise draws nothing and returns the truth exactly.
+The draws come from numpy's PCG64 in batches (``Normals``), turned into
+plain floats, so no np.float64 leaks into the tuples and message packing
+downstream. Zero noise draws nothing and returns the truth exactly.
 """
 
 from __future__ import annotations
 
 import math
-import random
 from dataclasses import dataclass
+
+import numpy as np
 
 from autopilot.core.atmosphere import isa_pressure_hpa, isa_temperature_c
 from autopilot.core.frames import Vec3, q_rotate_inv
@@ -38,7 +38,6 @@ from sitl.plant.imu import ImuChip, chip_active
 from sitl.plant.state import PlantModel, PlantState, model_for
 
 # A mid-latitude Earth field (about Europe), NED, gauss: 0.47 G at ~63 deg inclination.
-_TWO_PI = 2.0 * math.pi  # random.TWOPI, as gauss draws its angle
 EARTH_FIELD_NED_GAUSS: Vec3 = (0.21, 0.0, 0.42)
 # Altitude AMSL of the NED origin (the home point): what the barometer adds to the height above it. The
 # served plant's HIL_STATE_QUATERNION places its home (sitl/server/hil_messages.py) at this altitude too.
@@ -57,24 +56,38 @@ class ImuSample:
     temperature_c: float
 
 
-def gauss3(rng: random.Random, std: float) -> Vec3:
-    """Three ``rng.gauss(0.0, std)`` draws in one call, the very same numbers: random.Random.gauss's
-    Box-Muller pair, its spare kept in ``gauss_next`` as gauss keeps it (CPython 3.11-3.13), so any later
-    gauss call goes on with the same stream. Half the cost of three calls: the sample's hottest draws."""
-    rand = rng.random
-    z = rng.gauss_next  # type: ignore[attr-defined]
-    x2pi = rand() * _TWO_PI
-    g2rad = math.sqrt(-2.0 * math.log(1.0 - rand()))
-    if z is None:  # a fresh pair, then a second whose spare is kept
-        a, b = math.cos(x2pi) * g2rad, math.sin(x2pi) * g2rad
-        x2pi = rand() * _TWO_PI
-        g2rad = math.sqrt(-2.0 * math.log(1.0 - rand()))
-        c = math.cos(x2pi) * g2rad
-        rng.gauss_next = math.sin(x2pi) * g2rad  # type: ignore[attr-defined]
-    else:  # the spare, then a fresh pair used up
-        a, b, c = z, math.cos(x2pi) * g2rad, math.sin(x2pi) * g2rad
-        rng.gauss_next = None  # type: ignore[attr-defined]
-    return (0.0 + a * std, 0.0 + b * std, 0.0 + c * std)
+class Normals:
+    """Standard normal draws for one sensor model, seeded: numpy's PCG64 in batches of ``BATCH``, kept as
+    a list of plain floats (no np.float64 leaks into the readings or the messages packed from them).
+    A draw costs ~0.1 us against random.gauss's ~0.7 us; a 500 Hz sample with noise and bias walk takes
+    13 of them."""
+
+    BATCH = 4096
+
+    __slots__ = ("_gen", "_buf", "_i")
+
+    def __init__(self, seed: int) -> None:
+        self._gen = np.random.Generator(np.random.PCG64(seed))
+        self._buf: list[float] = []
+        self._i = 0
+
+    def three(self, std: float) -> Vec3:
+        i = self._i
+        buf = self._buf
+        if i + 3 > len(buf):
+            buf = self._buf = self._gen.standard_normal(self.BATCH).tolist()
+            i = 0
+        self._i = i + 3
+        return (buf[i] * std, buf[i + 1] * std, buf[i + 2] * std)
+
+    def one(self, std: float) -> float:
+        i = self._i
+        if i >= len(self._buf):
+            self._buf = self._gen.standard_normal(self.BATCH).tolist()
+            i = 0
+        self._i = i + 1
+        return self._buf[i] * std
+
 
 class SensorModel:
     """Seeded noise and bias state for one simulated IMU + baro + mag."""
@@ -83,7 +96,7 @@ class SensorModel:
                  earth_field_ned_gauss: Vec3 = EARTH_FIELD_NED_GAUSS) -> None:
         self._noise = noise
         self._seed = seed
-        self._rng = random.Random(seed)
+        self._normals = Normals(seed)
         self._vehicle: Vehicle | None = None  # the vehicle the chip was built for
         self._model: PlantModel | None = None  # and its plant model, last seen
         self._chip: ImuChip | None = None
@@ -104,14 +117,14 @@ class SensorModel:
 
     def _walk(self, bias: list[float], walk: float, dt_s: float) -> None:
         if walk > 0.0 and dt_s > 0.0:
-            a, b, c = gauss3(self._rng, walk * math.sqrt(dt_s))
+            a, b, c = self._normals.three(walk * math.sqrt(dt_s))
             bias[0] += a
             bias[1] += b
             bias[2] += c
 
     def _noisy(self, truth: Vec3, bias: list[float], std: float) -> Vec3:
         if std > 0.0:
-            a, b, c = gauss3(self._rng, std)
+            a, b, c = self._normals.three(std)
             return (truth[0] + bias[0] + a, truth[1] + bias[1] + b, truth[2] + bias[2] + c)
         return (truth[0] + bias[0], truth[1] + bias[1], truth[2] + bias[2])
 
@@ -146,7 +159,7 @@ class SensorModel:
         if chip is not None:
             gyro, accel = chip.clip(gyro, accel)
         alt = self._home_alt_m - state.pos_ned_m[2]
-        baro_alt = alt + self._rng.gauss(0.0, n.baro_noise_m) if n.baro_noise_m > 0.0 else alt
+        baro_alt = alt + self._normals.one(n.baro_noise_m) if n.baro_noise_m > 0.0 else alt
         return ImuSample(
             gyro_rad_s=gyro,
             accel_m_s2=accel,

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from autopilot.core.frames import Quat, Vec3
 from autopilot.core.vehicle import Vehicle
 from sitl.plant.battery import Pack, pack_from
-from sitl.plant.motor import MotorLimits, limits_from, supplied_top_speed
+from sitl.plant.motor import MotorLimits, limits_from
+from sitl.plant.supply import supplied_top_speed
 
 log = logging.getLogger(__name__)
 
@@ -86,7 +87,7 @@ class PlantModel:
     def top_speed_rad_s(self, charge: float, u: Vec4, speeds: Vec4) -> float:
         """Rotor speed at command 1 at the start of a step toward the commands ``u`` from ``speeds``:
         rotor_speed_max_rad_s on the pack's rated voltage, scaled by its terminal voltage under the current
-        the step starts with (sitl/plant/motor.py ``supplied_top_speed``); rotor_speed_max_rad_s itself
+        the step starts with (sitl/plant/supply.py ``supplied_top_speed``); rotor_speed_max_rad_s itself
         without a pack."""
         p, lim = self.pack, self.motor
         if p is None or lim is None:
