@@ -39,13 +39,27 @@ sweeps:   # one field of the plant's vehicle stepped through values; the control
     scenario: scenarios/paper_double_flip_realistic.yaml
     field: noise.gyro_noise_rad_s
     unit: rad/s
+    seeds: [1, 2, 3]
     values: [0.0, 0.003, 0.01, 0.02, 0.03, 0.05, 0.075, 0.1]   # 0.003: the realistic profile's
   - name: motor_current
     label: motor current limit (torque Kt (I - I0), Kt = 0.0104 N m/A)
     scenario: scenarios/paper_double_flip_realistic.yaml
     field: motor.current_max_a
     unit: A
+    seeds: [1, 2, 3]
     values: [5.0, 10.0, 15.0, 20.0, 30.0, 40.0]   # 20 A: the realistic profile's (0.20 N m)
     extra:
-      # 200 A (the bound), Kt x 199.5 A = 2.07 N m: the torque never limits (the pack still sags under the current the lag draws)
+      # 200 A (the bound), Kt x 199.5 A = 2.07 N m: the torque never limits (the pack still sags)
       - {label: 200 A (no torque limit), field: motor.current_max_a, value: 200.0}
+  # Which imperfection costs what: the accelerometer's vibration stepped, and single effects off.
+  - name: vibration
+    label: accelerometer vibration per rotor at hover
+    scenario: scenarios/paper_double_flip_realistic.yaml
+    field: imu.vibration_accel_m_s2
+    unit: m/s^2
+    seeds: [1, 2, 3]
+    values: [0.0, 3.0, 6.0, 12.0]   # 6: the realistic profile's (hover VIBE ~10 m/s^2)
+    extra:
+      - {label: no gyro vibration, field: imu.vibration_gyro_rad_s, value: 0.0}
+      - {label: ideal supply (no pack), field: battery.cells, value: 0.0}
+      - {label: ESC without braking, field: motor.esc_brake, value: 0.0}

@@ -57,8 +57,8 @@ imu:
   blades: 2                    # two-blade 10" props
   blade_pass_ratio: 0.5        # choice: the blade-pass tone half the once-per-revolution tone
   lpf_hz: 536.0                # ICM-42688-P anti-alias filter (datasheet sec 5.3, GYRO_AAF_DELT 12)
-  # PX4's driver runs the chip at 8 kHz; 2 kHz (4 samples per output) keeps tones above 250 Hz aliasing
-  # into the 500 Hz output, as any decimation does, at a quarter of the cost (the campaign's budget).
+  # PX4's driver runs the chip at 8 kHz (16 samples per 500 Hz output); a tone above 250 Hz folds into the
+  # output as any decimation folds it. The filter costs the same at any rate (sitl/plant/imu_filter.py).
   internal_rate_hz: 8000.0
   gyro_range_rad_s: 34.9       # +-2000 deg/s full scale (a 26 rad/s flip is 1490 deg/s)
   accel_range_m_s2: 156.9      # +-16 g full scale (ArduPilot counts clipping at 16 g)

@@ -9,9 +9,11 @@ import pytest
 from autopilot.config.schema import ConfigError
 from autopilot.params.vehicle_file import load_vehicle
 from sitl import cli
+from sitl.eval.evaluate import run_sweeps
 from sitl.eval.matrix import load_matrix
+from sitl.eval.offline import run_offline
 from sitl.eval.scenario import load_scenario
-from sitl.eval.sweep import plant_at, vehicle_with
+from sitl.eval.sweep import plant_at, table, vehicle_with
 
 from core_helpers import REPO
 
@@ -134,3 +136,21 @@ def test_the_committed_matrix_has_the_realistic_rows_and_the_issues_sweeps():
     assert [(p.field, p.value) for p in motor.extra] == [("motor.current_max_a", 200.0)]  # no torque limit
     for s in (gyro, motor):
         assert s.controllers == ("adrc", "pid") and "realistic" in s.scenario
+
+
+def test_a_sweep_over_several_seeds_reports_their_median_and_range(tmp_path):
+    """A chaotic flight judged on one seed says little: with ``seeds`` each point is flown once per seed,
+    the table shows the median and the min-max, and the figure its error bars."""
+    (tmp_path / "hover.yaml").write_text(HOVER, encoding="utf-8")
+    seeded = MATRIX.replace("    values: [0.0, 0.05]", "    values: [0.05]\n    seeds: [1, 2]")
+    (tmp_path / "matrix.yaml").write_text(seeded, encoding="utf-8")
+    matrix, base = load_matrix(tmp_path / "matrix.yaml")
+    (res,) = run_sweeps(matrix, base)
+    row = res.rows[0]
+    each = [run_offline(plant_at(load_scenario(tmp_path / "hover.yaml"), "noise.gyro_noise_rad_s", 0.05), "adrc",
+                        seed=s).metrics.rms_rate_error_rad_s for s in (1, 2)]
+    assert [r.metrics.rms_rate_error_rad_s for r in row.results["adrc"]] == each and each[0] != each[1]
+    assert row.median("adrc", "rms_rate_error_rad_s") == pytest.approx(sum(each) / 2)
+    lines = table(res)
+    assert "adrc median RMS (min-max) (rad/s)" in lines[0]
+    assert f"({min(each):.3g}-{max(each):.3g})" in lines[2]

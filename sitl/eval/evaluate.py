@@ -55,8 +55,9 @@ def run_sweeps(matrix: MatrixFile, base: Path) -> list[SweepResult]:
         for label, value, field, set_to in points(entry):
             at = plant_at(scn, field, set_to)
             log.info("sweep %s: %s = %g (%s)", entry.name, field, set_to, label)
-            rows.append(SweepRow(label, value, {c: run_offline(configured(at, by_name[c]), by_name[c].kind)
-                                                for c in entry.controllers}))
+            flown = {c: [run_offline(configured(at, by_name[c]), by_name[c].kind, seed=seed) for seed in entry.seeds]
+                     for c in entry.controllers}
+            rows.append(SweepRow(label, value, flown))
         out.append(SweepResult(entry, scn.spec.name, rows))
     return out
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,13 +46,22 @@ class SweepEntry:
     unit: str = spec("", doc="the field's unit, for the report")
     extra: tuple[SweepPoint, ...] = spec((), doc="labelled points besides the values (another field set)")
     controllers: tuple[str, ...] = spec(("adrc", "pid"), doc="matrix controller names flown at every point")
+    seeds: tuple[int, ...] = spec((1,), lo=0, hi=2**31 - 1,
+                                  doc="sensor seeds: every point flown once per seed, the table shows the median")
 
 
 @dataclass(frozen=True)
 class SweepRow:
     label: str  # the value as text, or the extra point's label
     value: float  # the swept field's value (nan for an extra point)
-    results: dict[str, OfflineResult]  # by controller name
+    results: dict[str, list[OfflineResult]]  # by controller name, one per seed
+
+    def median(self, controller: str, metric: str) -> float:
+        return float(statistics.median(getattr(r.metrics, metric) for r in self.results[controller]))
+
+    def spread(self, controller: str, metric: str) -> tuple[float, float]:
+        xs = [getattr(r.metrics, metric) for r in self.results[controller]]
+        return min(xs), max(xs)
 
 
 @dataclass(frozen=True)
@@ -115,17 +125,23 @@ def _num(x: float) -> str:
 
 
 def table(res: SweepResult) -> list[str]:
-    """Rows = points; RMS rate error and altitude lost per controller, and the first / the second's RMS."""
-    ctrls = res.entry.controllers
+    """Rows = points; per controller the median RMS rate error over the seeds (its range with several), the
+    first / the second's median RMS, and the median altitude lost."""
+    ctrls, several = res.entry.controllers, len(res.entry.seeds) > 1
     unit = f" ({res.entry.unit})" if res.entry.unit else ""
-    cols = [f"{c} RMS (rad/s)" for c in ctrls] + ([f"{ctrls[0]}/{ctrls[1]}"] if len(ctrls) > 1 else [])
+    rms_name = "median RMS (min-max)" if several else "RMS"
+    cols = [f"{c} {rms_name} (rad/s)" for c in ctrls] + ([f"{ctrls[0]}/{ctrls[1]}"] if len(ctrls) > 1 else [])
     cols += [f"{c} altitude lost (m)" for c in ctrls]
     lines = [f"| {res.entry.field}{unit} | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
     for row in res.rows:
-        rms = [row.results[c].metrics.rms_rate_error_rad_s for c in ctrls]
+        rms = [row.median(c, "rms_rate_error_rad_s") for c in ctrls]
+        cells = []
+        for c, v in zip(ctrls, rms):
+            lo, hi = row.spread(c, "rms_rate_error_rad_s")
+            cells.append(f"{_num(v)} ({_num(lo)}-{_num(hi)})" if several else _num(v))
         ratio = [_num(rms[0] / rms[1]) if rms[1] > 0 else "-"] if len(ctrls) > 1 else []
-        lost = [f"{row.results[c].metrics.altitude_lost_m:.2f}" for c in ctrls]
-        lines.append("| " + " | ".join([row.label, *(_num(v) for v in rms), *ratio, *lost]) + " |")
+        lost = [f"{row.median(c, 'altitude_lost_m'):.2f}" for c in ctrls]
+        lines.append("| " + " | ".join([row.label, *cells, *ratio, *lost]) + " |")
     return lines
 
 
@@ -136,7 +152,8 @@ def section(results: Sequence[SweepResult]) -> list[str]:
         extra = "; ".join(f"{p.label} = `{p.field}: {p.value:g}`" for p in e.extra)
         out += [f"### RMS rate error against {e.label or e.field}", "",
                 f"`{res.scenario}` with the plant's `{e.field}` set to each value (the controller's model and "
-                "defaults unchanged)." + (f" Extra points: {extra}." if extra else ""),
+                f"defaults unchanged), sensor seeds {', '.join(map(str, e.seeds))}."
+                + (f" Extra points: {extra}." if extra else ""),
                 "", *table(res), "", f"![sweep_{e.name}.png](sweep_{e.name}.png)", ""]
     return out
 
@@ -153,10 +170,13 @@ def draw(out_dir: Path, res: SweepResult) -> str:
     swept = [r for r in res.rows if math.isfinite(r.value)]
     for i, c in enumerate(res.entry.controllers):
         color = f"C{i}"
-        ax.plot([r.value for r in swept], [r.results[c].metrics.rms_rate_error_rad_s for r in swept], "o-",
-                color=color, label=c)
+        med = [r.median(c, "rms_rate_error_rad_s") for r in swept]
+        lo, hi = zip(*(r.spread(c, "rms_rate_error_rad_s") for r in swept)) if swept else ((), ())
+        err = [[m - a for m, a in zip(med, lo)], [b - m for m, b in zip(med, hi)]]
+        ax.errorbar([r.value for r in swept], med, yerr=err, fmt="o-", color=color, capsize=3,
+                    label=f"{c} (median, min-max over seeds)")
         for k, extra in enumerate(r for r in res.rows if not math.isfinite(r.value)):
-            ax.axhline(extra.results[c].metrics.rms_rate_error_rad_s, color=color, ls=(0, (1, 1 + k)),
+            ax.axhline(extra.median(c, "rms_rate_error_rad_s"), color=color, ls=(0, (1, 1 + k)),
                        label=f"{c}, {extra.label}")
     unit = f" ({res.entry.unit})" if res.entry.unit else ""
     ax.set_xlabel(f"{res.entry.label or res.entry.field}{unit}")
