@@ -139,10 +139,10 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
         f0 = forcing(m, o1, o2, o3, o4, d1, d2, d3, d4, ex, ey, ez)
         ideal = b1 and b2 and b3 and b4  # the lag within the limits all step: the idealised rotor's step
         if not ideal:  # each rotor's path over the step, the stages the rigid body integrates with
-            g1, r1, p1 = motor.rotor_path(lim, c1, g1, q1, a1, e_half, e_full, it, h, substeps)
-            g2, r2, p2 = motor.rotor_path(lim, c2, g2, q2, a2, e_half, e_full, it, h, substeps)
-            g3, r3, p3 = motor.rotor_path(lim, c3, g3, q3, a3, e_half, e_full, it, h, substeps)
-            g4, r4, p4 = motor.rotor_path(lim, c4, g4, q4, a4, e_half, e_full, it, h, substeps)
+            g1, r1, p1 = motor.rotor_path(lim, c1, g1, q1, a1, e_half, e_full, it, h, substeps, b1)
+            g2, r2, p2 = motor.rotor_path(lim, c2, g2, q2, a2, e_half, e_full, it, h, substeps, b2)
+            g3, r3, p3 = motor.rotor_path(lim, c3, g3, q3, a3, e_half, e_full, it, h, substeps, b3)
+            g4, r4, p4 = motor.rotor_path(lim, c4, g4, q4, a4, e_half, e_full, it, h, substeps, b4)
             uq = u1 * r1 + u2 * r2 + u3 * r3 + u4 * r4  # sum over sub-steps of sum_i u_i (mean torque)
 
     for k in range(0, 4 * substeps, 4):

@@ -176,9 +176,10 @@ def begin(lim: MotorLimits, o: float, g: float, it: float, e_step: float) -> tup
 
 
 def rotor_path(lim: MotorLimits, c: float, g: float, q: float, free: bool, e_half: float, e_full: float,
-               it: float, h: float, n: int) -> tuple[float, float, list[float]]:
+               it: float, h: float, n: int, whole: bool = False) -> tuple[float, float, list[float]]:
     """One rotor over a step of ``n`` sub-steps of ``h`` toward the held target ``c``, from speed c + ``g``
-    where the motor gives torque ``q``, within its limits if ``free`` (``begin``'s); ``e_half``, ``e_full``,
+    where the motor gives torque ``q``, within its limits if ``free`` and all step if ``whole`` (``begin``'s
+    two flags: a rotor within all step is the lag's exponential, unchecked); ``e_half``, ``e_full``,
     ``it`` are rotors.lag_factors' (it = -1/tau_m). ``prepare(h)`` must have been called. The rotor does
     not depend on the body, so a step computes its path first, in one call.
 
@@ -195,7 +196,7 @@ def rotor_path(lim: MotorLimits, c: float, g: float, q: float, free: bool, e_hal
         o0 = c + g
         if free:
             g1 = g * e_full
-            if lag_within(lim, c, g, g1, it):  # the idealised rotor's exact exponential
+            if whole or lag_within(lim, c, g, g1, it):  # the idealised rotor's exact exponential
                 gm = g * e_half
                 om, dm, o1, d1 = c + gm, gm * it, c + g1, g1 * it
                 q1 = jr * d1 + kd * o1 * o1
