@@ -6,6 +6,13 @@ It replays the steps of ``bench_core.bench_controller`` (a double flip
 through the core) in a child process twice, with ``--steps`` more steps the
 second time, and divides the difference. Needs valgrind on PATH; not part of
 ``make bench``. ``python -m benchmarks.instructions [--steps N]``
+
+``--profiles`` counts the whole in-process loop instead (plant, sensors, core,
+record: ``run_offline``) on the paper's double flip on each vehicle profile
+(``bench_core.PROFILE_FLIPS``), flown by ADRC and by the PID: one run and two
+runs of the flight, the difference divided by its steps. Issue 12's "the
+realistic profile costs at most 40 % more", as a count the VM's load and
+speed do not move.
 """
 
 from __future__ import annotations
@@ -53,15 +60,54 @@ def _instructions(script: str, n: int) -> int:
     return int(m.group(1))
 
 
+LOOP_CHILD = """
+import sys
+sys.path.insert(0, {repo!r})
+from sitl.eval.offline import run_offline
+from sitl.eval.scenario import load_scenario
+scn = load_scenario({path!r})
+for _ in range(int(sys.argv[1])):
+    run_offline(scn, {controller!r})
+"""
+
+
+def profile_counts() -> list[tuple[str, str, float]]:
+    """(controller, profile, instructions per loop step) for bench_core.PROFILE_FLIPS x (adrc, pid)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from benchmarks.bench_core import PROFILE_FLIPS
+    from sitl.eval.scenario import load_scenario
+
+    out = []
+    with ThreadPoolExecutor(2) as pool:  # the one-run and two-run counts side by side: one core each
+        for controller in ("adrc", "pid"):
+            for profile, path in PROFILE_FLIPS:
+                scn = load_scenario(path)
+                steps = round(scn.spec.duration_s * scn.rate_hz)
+                script = LOOP_CHILD.format(repo=str(REPO), path=str(path), controller=controller)
+                one, two = pool.map(lambda k: _instructions(script, k), (1, 2))  # noqa: B023 - used at once
+                out.append((controller, profile, (two - one) / steps))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.instructions", description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=10000, help="steps counted (default 10000)")
+    ap.add_argument("--profiles", action="store_true",
+                    help="count the in-process loop on both vehicle profiles instead (about 3 min)")
     args = ap.parse_args(argv)
     if not 100 <= args.steps <= 100_000:
         ap.error("--steps must be in [100, 100000]")
     if shutil.which("valgrind") is None:
         print("valgrind not found on PATH: install it to count instructions", file=sys.stderr)
         return 2
+    if args.profiles:
+        counts = profile_counts()
+        per = {(c, p): n for c, p, n in counts}
+        for c, p, n in counts:
+            ratio = f"  x {n / per[(c, 'ideal')]:.3f} ideal" if p != "ideal" else ""
+            print(f"in-process loop, paper flip, {p:9s} {c:4s}: {n:,.0f} instructions per step{ratio}")
+        return 0
     script = CHILD.format(repo=str(REPO), total=WARMUP + args.steps)
     base = _instructions(script, WARMUP)
     more = _instructions(script, WARMUP + args.steps)
