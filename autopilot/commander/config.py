@@ -37,6 +37,7 @@ class CommanderConfig:
     flip_max_tilt_rad: float
     flip_thrust_frac: float
     flip_thrust_elevation: float
+    flip_ff_preview_s: float
     weight_n: float
     idle_thrust_n: float
     limits: ModeLimits

@@ -115,7 +115,7 @@ class FlipSupervisor:
         return ACCEPTED
 
     def _start(self, spec: FlipSpec, land_after: bool, est: Estimator, cfg: CommanderConfig) -> None:
-        self._runner = FlipRunner(spec, est.z_m, est.q, cfg.weight_n)
+        self._runner = FlipRunner(spec, est.z_m, est.q, cfg.weight_n, cfg.flip_ff_preview_s)
         self._phase = None
         self._settle_s = 0.0
         self._land_after = land_after

@@ -43,6 +43,10 @@ class EsoGains:
     bandwidth_rad_s: float  # w_o: every observer pole at exp(-w_o dt) (ADRC_ESO_BW)
     order: int  # 2: (w, zeta) as in eq 8; 3: adds zeta_dot (ADRC_ESO_ORDER)
     predict_samples: float  # order 3: use zeta at t + this many samples (mid-interval)
+    # The gyro filter's delay (autopilot/core/gyro_filter.py): the observer, fed the filtered gyro and the
+    # torque through the same low-pass, estimates the filtered system, this much behind the vehicle; the
+    # law gets the rate and (order 3) the disturbance predicted across it.
+    measurement_delay_s: float = 0.0
 
 
 def observer_gains(order: int, bandwidth_rad_s: float, dt_s: float) -> tuple[float, ...]:
@@ -148,7 +152,8 @@ class Eso:
                 self._gain_cache.clear()  # dt all over the place: bounded memory, recompute
             gains = self._gain_cache[dt_s] = observer_gains(self._gains.order, self._gains.bandwidth_rad_s, dt_s)
         self._l = gains
-        self._horizon_s = self._gains.predict_samples * dt_s if self._gains.order == 3 else 0.0
+        g = self._gains
+        self._horizon_s = g.predict_samples * dt_s + g.measurement_delay_s if g.order == 3 else 0.0
         self._dt_s = dt_s
 
     def update(self, rate_meas_rad_s: Vec3, dt_s: float) -> Vec3:
@@ -204,6 +209,14 @@ class Eso:
         self.zeta_hat_nm = (z0 * jx, z1 * jy, z2 * jz)
         k = self._horizon_s
         return ((z0 + k * d0) * jx, (z1 + k * d1) * jy, (z2 + k * d2) * jz)
+
+    def rate_ahead(self, h_s: float) -> Vec3:
+        """The rate estimate ``h_s`` ahead on the model, J dw/dt = tau + zeta, with the last input torque."""
+        wx, wy, wz = self.rate_hat
+        tx, ty, tz = self._tau_input
+        ix, iy, iz = self._inv_j
+        zs = self._zs
+        return (wx + h_s * (tx * ix + zs[0]), wy + h_s * (ty * iy + zs[1]), wz + h_s * (tz * iz + zs[2]))
 
     def push_delivered(self, torque_nm: Vec3) -> None:
         """Record the torque that will act over the coming interval (input to the next update)."""

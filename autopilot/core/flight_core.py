@@ -17,6 +17,7 @@ from autopilot.core.allocator import Allocation, Allocator
 from autopilot.core.altitude import AltitudeController
 from autopilot.core.estimator import Estimator
 from autopilot.core.frames import QUAT_IDENTITY, ZERO3, Quat, Vec3
+from autopilot.core.gyro_filter import GyroFilter, GyroFilterConfig
 from autopilot.core.motor_model import MotorModel, MotorModelConfig
 from autopilot.core.rate_control import RateController, RateInput
 from autopilot.core.reference import ReferenceGenerator
@@ -54,6 +55,8 @@ class ImuInput:
     gyro_rad_s: Vec3
     accel_m_s2: Vec3
     baro_alt_m: float | None = None
+    # Rotor speeds as the ESCs report them (ESC_STATUS rpm, PX4 quad-X order), None without ESC telemetry.
+    rotor_speed_rad_s: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,9 +95,12 @@ class FlightCore:
     estimator: Estimator
     attitude_gains: AttitudeLoopGains
     motor_config: MotorModelConfig
+    gyro_filter: GyroFilterConfig = GyroFilterConfig(0.0, 0.0, 0.0, 0, 0.0, 0.0)  # none
     reference: ReferenceGenerator = field(default_factory=ReferenceGenerator)
 
     def __post_init__(self) -> None:
+        self.gyro_filters = GyroFilter(self.gyro_filter)
+        self._observer = self.controller.rate_hat_rad_s is not None
         self.allocator = Allocator(self.vehicle)
         self._rate_input = RateInput(QUAT_IDENTITY, ZERO3, QUAT_IDENTITY, ZERO3, ZERO3)
         self._yaw_nm = 0.0
@@ -108,6 +114,7 @@ class FlightCore:
         controller starts from the current rate, the altitude hold and the yaw share from rest, as a new core
         built around this one's estimator did."""
         self.controller = controller
+        self._observer = controller.rate_hat_rad_s is not None
         controller.reset(self.estimator.last_gyro_rad_s)
         self.altitude.reset()
         self._yaw_nm = 0.0
@@ -116,6 +123,13 @@ class FlightCore:
         """New motor model parameters, keeping the modelled rotor speeds."""
         self.motor_config = cfg
         self.motors.set_config(cfg)
+
+    def set_gyro_filter(self, cfg: GyroFilterConfig) -> None:
+        """New gyro filters; a change restarts them settled at the last gyro sample."""
+        if cfg != self.gyro_filter:
+            self.gyro_filter = cfg
+            self.gyro_filters = GyroFilter(cfg)
+            self.gyro_filters.reset(self.estimator.last_gyro_rad_s)
 
     def reset_motors(self, speed_frac: tuple[float, float, float, float]) -> None:
         """Tell the motor model where the rotors are (stopped on the ground, spinning in the air)."""
@@ -126,7 +140,9 @@ class FlightCore:
         restart the observer and integrators, which mid-air would throw away zeta^."""
         self.reference.anchor(self.estimator.q)
         if reset_controller:
-            self.controller.reset(self.estimator.last_gyro_rad_s)
+            g = self.estimator.last_gyro_rad_s
+            self.gyro_filters.reset(g)
+            self.controller.reset(g)
             self.altitude.reset()
 
     def step(self, imu: ImuInput, sp: Setpoint, dt_s: float) -> CoreOutput:
@@ -148,9 +164,14 @@ class FlightCore:
             ag = self.attitude_gains
             ref.attitude_step(sp.q_target, ag.gain_1_s, ag.rate_max_rad_s, dt_s)
         q = est.q
+        filters = self.gyro_filters
+        rotors = imu.rotor_speed_rad_s
+        if rotors is not None:
+            filters.set_rotor_speeds(rotors)
+        g_f = filters.gyro(g, dt_s)
         # One RateInput per core, refilled: the controllers read it during update and keep no reference.
         ri = self._rate_input
-        ri.q, ri.rate_rad_s, ri.q_d, ri.rate_d_rad_s, ri.rate_d_dot_rad_s2 = (q, g, ref.q_d, ref.rate_d_rad_s,
+        ri.q, ri.rate_rad_s, ri.q_d, ri.rate_d_rad_s, ri.rate_d_dot_rad_s2 = (q, g_f, ref.q_d, ref.rate_d_rad_s,
                                                                              ref.rate_d_dot_rad_s2)
         torque = self.controller.update(ri, dt_s)
         z_m, vz_m_s = est.z_m, est.vz_m_s
@@ -164,6 +185,8 @@ class FlightCore:
         else:
             thrust = sp.thrust_n if math.isfinite(sp.thrust_n) else 0.0
         motors = self.motors
+        if rotors is not None:
+            motors.observe_rad_s(rotors)
         lead = sp.airmode
         if sp.motors_on:
             bounds, yaw_alpha = motors.plan(dt_s, lead)
@@ -180,6 +203,9 @@ class FlightCore:
         # would kick full throttle at arming.
         cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
         acting = self.allocator.torque_of(thrusts)
-        self.controller.push_delivered(alloc.torque_nm, (acting[0], acting[1], acting[2] + yaw_react_nm))
+        acting = (acting[0], acting[1], acting[2] + yaw_react_nm)
+        if self._observer:  # the observer sees the torque through the gyro's low-pass (gyro_filter.py)
+            acting = filters.torque(acting)
+        self.controller.push_delivered(alloc.torque_nm, acting)
         return CoreOutput(cmd, torque, alloc, q, z_m, vz_m_s, ref.q_d, ref.rate_d_rad_s,
                           self.controller.zeta_hat_nm, True)

@@ -30,11 +30,23 @@ def check_flip_start(q: Quat, altitude_m: float, min_altitude_m: float, max_tilt
         raise FlipRefused(f"too low: {altitude_m:.2f} m < {min_altitude_m:.2f} m")
 
 
-class FlipRunner:
-    __slots__ = ("trajectory", "t_s", "z_hold_m", "weight_n", "_level")
+def ff_preview_s(preview_s: float, motor_tau_s: float) -> float:
+    """The feed-forward preview a flip flies with: FLIP_FF_PREVIEW for rotors the controller models with a
+    lag, none for rotors it takes as instant (they answer in the step; a preview there only comes early:
+    peak error 1.17 against 0.13 rad/s on the lag-free double flip)."""
+    return preview_s if motor_tau_s > 0.0 else 0.0
 
-    def __init__(self, spec: FlipSpec, z_start_m: float, q_start: Quat, weight_n: float) -> None:
+
+class FlipRunner:
+    __slots__ = ("trajectory", "t_s", "z_hold_m", "weight_n", "_level", "ff_preview_s")
+
+    def __init__(self, spec: FlipSpec, z_start_m: float, q_start: Quat, weight_n: float,
+                 ff_preview_s: float = 0.0) -> None:
         self.trajectory = FlipTrajectory(spec)
+        # The angular acceleration fed forward is the trajectory's this far ahead (FLIP_FF_PREVIEW): the
+        # rotors need ~10-20 ms to build a ramp's torque (their lag, their motors' torque limit), so a
+        # feed-forward on time arrives late at every corner of eq 14's w_d. q_d still integrates w_d now.
+        self.ff_preview_s = ff_preview_s
         self.t_s = 0.0
         self.z_hold_m = z_start_m
         self.weight_n = weight_n
@@ -62,7 +74,8 @@ class FlipRunner:
         else:
             sp.ref = RefKind.RATE
             sp.rate_rad_s = s.rate_d_rad_s
-            sp.rate_dot_rad_s2 = s.rate_d_dot_rad_s2
+            sp.rate_dot_rad_s2 = (self.trajectory.sample(self.t_s + self.ff_preview_s).rate_d_dot_rad_s2
+                                  if self.ff_preview_s > 0.0 else s.rate_d_dot_rad_s2)
             sp.thrust = ThrustKind.DIRECT
             sp.thrust_n = s.thrust_mg * self.weight_n
         sp.motors_on = True

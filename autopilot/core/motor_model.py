@@ -55,11 +55,17 @@ class MotorModelConfig:
     rotor_speed_max_rad_s: float
     torque_coef_m: float  # k_m, drag torque per thrust; 0 = the yaw share is not slowed for the reaction
     yaw_filter_scale: float  # k: the yaw share's time constant is k T_r (see the module docstring)
+    # The motors' torque limit (item 4): Q_max = Kt (I_max - I0); 0 = none (the idealised rotor).
+    motor_torque_max_nm: float = 0.0
+    drag_torque_coef: float = 0.0  # k_m k_f: a rotor's drag torque is this x Omega^2 (N m s^2)
+    esc_brake: bool = True  # the ESC may pull a rotor down at -Q_max (else it coasts on its drag)
+    rpm_delay_steps: int = 1  # a rotor-speed report describes the rotors this many samples back (item 5)
 
 
 class MotorModel:
     __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n",
-                 "_static_bounds", "_deadbeat", "_react_k", "_yaw_k", "_yaw_tau_min_s")
+                 "_static_bounds", "_deadbeat", "_react_k", "_yaw_k", "_yaw_tau_min_s", "_limited", "_up",
+                 "_down", "_drag", "_history")
 
     """Rotors 1..4 in PX4's quad-X order and spin directions (the allocator's layout, which it checks)."""
 
@@ -77,10 +83,13 @@ class MotorModel:
         self._react_k = 0.0
         self._yaw_k = 0.0
         self._yaw_tau_min_s = 0.0
+        self._limited = False
+        self._up = self._down = self._drag = 0.0
+        self._history: deque[Quad] = deque()
         self.reset((0.0, 0.0, 0.0, 0.0))
 
     def set_config(self, cfg: MotorModelConfig) -> None:
-        if cfg.delay_steps != self.cfg.delay_steps:
+        if cfg.delay_steps != self.cfg.delay_steps or cfg.rpm_delay_steps != self.cfg.rpm_delay_steps:
             self.cfg = cfg
             self.reset(self._speed)
         self.cfg = cfg
@@ -89,6 +98,7 @@ class MotorModel:
     def reset(self, speed_frac: Quad) -> None:
         """Start from rotors at ``speed_frac`` (e.g. hover when armed in the air)."""
         self._speed = speed_frac
+        self._history = deque([speed_frac] * self.cfg.rpm_delay_steps)
         thrusts = self._thrusts(speed_frac, speed_frac)
         self._queue = deque([(thrusts, 0.0)] * self.cfg.delay_steps)
 
@@ -111,6 +121,14 @@ class MotorModel:
         self._yaw_k = (c.yaw_filter_scale * c.rotor_inertia_kg_m2 * c.rotor_speed_max_rad_s
                        / (8.0 * c.torque_coef_m * self._thrust_max_n)) if reacting else 0.0
         self._yaw_tau_min_s = tau if (tau > 0.0 and self._lead_gain != 1.0) else 0.0
+        # Per-step speed-fraction reach at the torque limit (item 4), Euler at the step's start speed:
+        # up to + _up - _drag m^2, down to - _down - _drag m^2.
+        q_max, jr, w_max = c.motor_torque_max_nm, c.rotor_inertia_kg_m2, c.rotor_speed_max_rad_s
+        self._limited = q_max > 0.0 and jr > 0.0 and w_max > 0.0
+        if self._limited:
+            self._up = q_max * dt_s / (jr * w_max)
+            self._down = self._up if c.esc_brake else 0.0
+            self._drag = c.drag_torque_coef * w_max * dt_s / jr
         self._dt_s = dt_s
 
     def _thrusts(self, start: Quad, end: Quad) -> Quad:
@@ -140,10 +158,60 @@ class MotorModel:
         t = self._thrust_max_n
         a = self._alpha
         b = 1.0 - a
+        if self._limited:
+            lo1, hi1 = self._reach(m1, a, b)
+            lo2, hi2 = self._reach(m2, a, b)
+            lo3, hi3 = self._reach(m3, a, b)
+            lo4, hi4 = self._reach(m4, a, b)
+            return ((t * (lo1 * lo1), t * (lo2 * lo2), t * (lo3 * lo3), t * (lo4 * lo4)),
+                    (t * (hi1 * hi1), t * (hi2 * hi2), t * (hi3 * hi3), t * (hi4 * hi4))), yaw_alpha
         m1, m2, m3, m4 = m1 * b, m2 * b, m3 * b, m4 * b
         lo = (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))
         m1, m2, m3, m4 = m1 + a, m2 + a, m3 + a, m4 + a
         return (lo, (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))), yaw_alpha
+
+    def _reach(self, m: float, a: float, b: float) -> tuple[float, float]:
+        """The speed fractions one rotor can reach by the step's end: the lag's (0 and 1 commanded) within
+        the torque limit's."""
+        d = self._drag * m * m
+        lo, hi = m * b, m * b + a
+        lo_t, hi_t = m - self._down - d, m + self._up - d
+        return (lo if lo > lo_t else lo_t), (hi if hi < hi_t else hi_t)
+
+    def observe_rad_s(self, speed_rad_s: Quad) -> None:
+        """``observe`` in rad/s; a report that is not four finite speeds is ignored."""
+        r1, r2, r3, r4 = speed_rad_s
+        if not math.isfinite(r1 + r2 + r3 + r4):
+            return
+        k = 1.0 / self.cfg.rotor_speed_max_rad_s
+        self.observe((r1 * k, r2 * k, r3 * k, r4 * k))
+
+    def observe(self, speed_frac: Quad) -> None:
+        """Rotor speeds as the ESCs report them, ``rpm_delay_steps`` samples old (item 5): the model's speeds
+        move by the report's difference from what the model said then, so its lag and limits predict one
+        step at a time from the measured rotors and a lag or a limit it has wrong does not accumulate."""
+        h = self._history
+        if h:
+            o1, o2, o3, o4 = h[0]
+            r1, r2, r3, r4 = speed_frac
+            s1, s2, s3, s4 = self._speed
+            self._speed = (s1 + (r1 - o1), s2 + (r2 - o2), s3 + (r3 - o3), s4 + (r4 - o4))
+            # The history moves by the same amount: a later report corrects only what this one did not.
+            d1, d2, d3, d4 = r1 - o1, r2 - o2, r3 - o3, r4 - o4
+            self._history = deque((p1 + d1, p2 + d2, p3 + d3, p4 + d4) for p1, p2, p3, p4 in h)
+        else:
+            self._speed = speed_frac
+
+    def _limit(self, m: float, n: float, u: float, a: float) -> tuple[float, float]:
+        """(speed at the step's end, command) for one rotor, within the torque limit's reach."""
+        d = self._drag * m * m
+        hi = m + self._up - d
+        if n > hi:
+            return hi, m + (hi - m) / a
+        lo = m - self._down - d
+        if n < lo:
+            return lo, m + (lo - m) / a
+        return n, u
 
     def yaw_share_alpha(self, dt_s: float) -> float:
         """Per-step factor of the low-pass the allocator's yaw share goes through (1 = none).
@@ -178,6 +246,17 @@ class MotorModel:
             u4 = 0.0 if u4 < 0.0 else (1.0 if u4 > 1.0 else u4)
         a = self._alpha
         n1, n2, n3, n4 = m1 + a * (u1 - m1), m2 + a * (u2 - m2), m3 + a * (u3 - m3), m4 + a * (u4 - m4)
+        if self._limited:
+            # Never ask for more than the motor's torque gives: a command past the limit moves the rotor
+            # no faster, and only the lag's own command keeps the model and the rotor together.
+            n1, u1 = self._limit(m1, n1, u1, a)
+            n2, u2 = self._limit(m2, n2, u2, a)
+            n3, u3 = self._limit(m3, n3, u3, a)
+            n4, u4 = self._limit(m4, n4, u4, a)
+        h = self._history
+        if h:
+            h.append((m1, m2, m3, m4))
+            h.popleft()
         self._speed = (n1, n2, n3, n4)
         t = self._thrust_max_n
         tau = self.cfg.tau_s

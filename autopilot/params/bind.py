@@ -17,6 +17,8 @@ from autopilot.commander.commander import Commander
 from autopilot.commander.config import CommanderConfig
 from autopilot.commander.modes import ModeLimits
 from autopilot.core.flight_core import FlightCore
+from autopilot.core.flip_runner import ff_preview_s
+from autopilot.core.gyro_filter import GyroFilterConfig
 from autopilot.core.pid import PidGains, PidRateController
 from autopilot.core.rate_control import AdrcRateController
 from autopilot.core.vehicle import Vehicle
@@ -53,7 +55,11 @@ def controller_config(reg: ParamRegistry, base: ControllerConfig) -> ControllerC
         vel_i_1_s2=float(g("MPC_Z_VEL_I_ACC")), vel_max_up_m_s=float(g("MPC_Z_VEL_MAX_UP")),
         vel_max_down_m_s=float(g("MPC_Z_VEL_MAX_DN")))
     att = (float(g("MC_ROLL_P")), float(g("MC_PITCH_P")), float(g("MC_YAW_P")))
-    return dataclasses.replace(base, adrc=adrc, pid=pid, altitude=altitude, attitude_p_1_s=att)
+    filt = GyroFilterConfig(float(g("IMU_GYRO_CUTOFF")), float(g("IMU_GYRO_NF0_FRQ")), float(g("IMU_GYRO_NF0_BW")),
+                            int(g("IMU_GYRO_DNF_HMC")) if int(g("IMU_GYRO_DNF_EN")) else 0,
+                            float(g("IMU_GYRO_DNF_BW")), float(g("IMU_GYRO_DNF_MIN")))
+    return dataclasses.replace(base, adrc=adrc, pid=pid, altitude=altitude, attitude_p_1_s=att, gyro_filter=filt,
+                               flip_ff_preview_s=float(g("FLIP_FF_PREVIEW")))
 
 
 def commander_config(reg: ParamRegistry, model: Vehicle, rate_hz: float) -> CommanderConfig:
@@ -79,7 +85,7 @@ def commander_config(reg: ParamRegistry, model: Vehicle, rate_hz: float) -> Comm
         flip_rate_max_rad_s=float(g("FLIP_W_MAX")), flip_ramp_s=float(g("FLIP_RAMP_T")),
         flip_elevation_s=float(g("FLIP_ELEV_T")), flip_min_alt_m=float(g("FLIP_MIN_ALT")),
         flip_max_tilt_rad=math.radians(g("FLIP_MAX_TILT")), flip_thrust_frac=float(g("FLIP_THR_FRAC")),
-        flip_thrust_elevation=float(g("FLIP_THR_ELEV")),
+        flip_thrust_elevation=float(g("FLIP_THR_ELEV")), flip_ff_preview_s=ff_preview_s(float(g("FLIP_FF_PREVIEW")), float(g("ADRC_MOTOR_TAU"))),
         weight_n=weight, idle_thrust_n=defs.IDLE_THRUST_MG.default * weight, limits=lim)
 
 
@@ -95,14 +101,15 @@ def retune(core: FlightCore, cfg: ControllerConfig, kind: str) -> bool:
     """
     ctrl = core.controller
     if kind == "adrc" and isinstance(ctrl, AdrcRateController):
-        ctrl.set_gains(build.adrc_gains(cfg.adrc), build.eso_gains(cfg.adrc))
+        ctrl.set_gains(build.adrc_gains(cfg.adrc), build.eso_gains(cfg.adrc, cfg.gyro_filter, cfg.rate_hz))
     elif kind == "pid" and isinstance(ctrl, PidRateController):
         ctrl.set_gains(cfg.pid)
     else:
         return False
     core.altitude.set_gains(cfg.altitude)
     core.set_attitude_gains(build.attitude_gains(cfg))
-    core.set_motor_config(build.motor_model_config(cfg.adrc, core.vehicle))
+    core.set_motor_config(build.motor_model_config(cfg.adrc, core.vehicle, cfg.rate_hz))
+    core.set_gyro_filter(build.gyro_filter_for(kind, cfg))
     return True
 
 

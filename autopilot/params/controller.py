@@ -22,6 +22,7 @@ from autopilot.config.schema import FieldSpec, field_of, from_mapping
 from autopilot.config.yaml_files import load_yaml
 from autopilot.core.altitude import AltitudeGains
 from autopilot.core.frames import Vec3
+from autopilot.core.gyro_filter import GyroFilterConfig
 from autopilot.core.pid import PidGains
 from autopilot.params import defs
 
@@ -48,6 +49,11 @@ class ControllerConfig:
     pid: PidGains = field_of(FieldSpec(from_mapping(PidGains, {}, fields=defs.PID_FIELDS), fields=defs.PID_FIELDS))
     altitude: AltitudeGains = field_of(FieldSpec(from_mapping(AltitudeGains, {}, fields=defs.ALTITUDE_FIELDS),
                                                  fields=defs.ALTITUDE_FIELDS))
+    gyro_filter: GyroFilterConfig = field_of(FieldSpec(from_mapping(GyroFilterConfig, {}, fields=defs.GYRO_FILTER_FIELDS),
+                                                       fields=defs.GYRO_FILTER_FIELDS))
+    pid_gyro_filter: GyroFilterConfig = field_of(FieldSpec(
+        from_mapping(GyroFilterConfig, {}, fields=defs.PID_GYRO_FILTER_FIELDS), fields=defs.PID_GYRO_FILTER_FIELDS))
+    flip_ff_preview_s: float = field_of(defs.FLIP_FF_PREVIEW)
     attitude_p_1_s: Vec3 = field_of(defs.ATTITUDE_P)
     attitude_rate_max_rad_s: Vec3 = field_of(defs.ATTITUDE_RATE_MAX)
 

@@ -105,6 +105,16 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("COM_SPOOLUP_TIME", 1.0, 0.0, 5.0, "s", "Rotors idle this long after arming before a takeoff climbs"),
     _f("COM_ARM_TILT", 30.0, 1.0, 90.0, "deg", "Maximum tilt to arm"),
     _f("COM_SIM_LOSS_T", 2.5, 0.1, 60.0, "s", "Wall time without any IMU sample before the sim link counts as lost"),
+    # Gyro filters of the rate loop (autopilot/core/gyro_filter.py), PX4's names
+    _f("FLIP_FF_PREVIEW", 0.012, 0.0, 0.1, "s",
+       "Flip: the acceleration feed-forward is taken this far ahead (the rotors' torque slew)"),
+    _f("IMU_GYRO_CUTOFF", 25.0, 0.0, 1000.0, "Hz", "Gyro low-pass cutoff (2nd-order Butterworth); 0 disables"),
+    _f("IMU_GYRO_NF0_FRQ", 0.0, 0.0, 1000.0, "Hz", "Gyro static notch centre; 0 disables"),
+    _f("IMU_GYRO_NF0_BW", 20.0, 0.0, 200.0, "Hz", "Gyro static notch bandwidth"),
+    _i("IMU_GYRO_DNF_EN", 1, 0, 1, "Gyro notches following each rotor's ESC-reported RPM: 1 on, 0 off"),
+    _i("IMU_GYRO_DNF_HMC", 1, 1, 4, "Rotor-speed notch harmonics per rotor (2: rotor and 2-blade pass)"),
+    _f("IMU_GYRO_DNF_BW", 15.0, 1.0, 100.0, "Hz", "Rotor-speed notch bandwidth"),
+    _f("IMU_GYRO_DNF_MIN", 80.0, 0.0, 200.0, "Hz", "Rotor-speed notches off below this frequency"),
 )
 
 _BY_NAME = {d.name: d for d in PARAM_DEFS}
@@ -135,6 +145,23 @@ ADRC_FIELDS: dict[str, FieldSpec] = {
     "motor_delay_steps": FieldSpec(0, 0, 10, "samples", "modelled command delay"),
     "motor_lead_tau_s": FieldSpec(0.0, 0.0, 1.0, "s", "rotor lag after lead compensation (MOT_LEAD_EN); null: none"),
 }
+GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
+    "cutoff_hz": _fs("IMU_GYRO_CUTOFF"),
+    "notch_hz": _fs("IMU_GYRO_NF0_FRQ"),
+    "notch_bw_hz": _fs("IMU_GYRO_NF0_BW"),
+    "rpm_harmonics": FieldSpec(1, 0, 4, "harmonics", "rotor-speed notches per rotor (IMU_GYRO_DNF_HMC; 0: off, "
+                               "IMU_GYRO_DNF_EN 0)"),
+    "rpm_bw_hz": _fs("IMU_GYRO_DNF_BW"),
+    "rpm_min_hz": _fs("IMU_GYRO_DNF_MIN"),
+}
+# The PID baseline's own gyro filter: none by default. On the realistic vehicle its best (RMS 0.24 rad/s on the
+# paper flip against 0.43 at an 80 Hz low-pass and 0.69 at 40 Hz): D = 0 and P alone pass little of the
+# vibration, and a filter's lag costs it more than the vibration does.
+PID_GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
+    **GYRO_FILTER_FIELDS,
+    "cutoff_hz": FieldSpec(0.0, 0.0, 1000.0, "Hz", "the PID baseline's gyro low-pass cutoff; 0 = none"),
+    "rpm_harmonics": FieldSpec(0, 0, 4, "harmonics", "the PID baseline's rotor-speed notches per rotor; 0 = none"),
+}
 PID_FIELDS: dict[str, FieldSpec] = {
     "p_1_s": _fs3("MC_ROLLRATE_P", "MC_PITCHRATE_P", "MC_YAWRATE_P"),
     "i_1_s2": _fs3("MC_ROLLRATE_I", "MC_PITCHRATE_I", "MC_YAWRATE_I"),
@@ -153,6 +180,7 @@ ALTITUDE_FIELDS: dict[str, FieldSpec] = {
     "thrust_max_mg": FieldSpec(2.5, 1.0, 10.0, "m g", "most collective the altitude hold commands"),
 }
 CONTROLLER_RATE_HZ = FieldSpec(500.0, 50.0, 4000.0, "Hz", "control rate = IMU rate")
+FLIP_FF_PREVIEW = _fs("FLIP_FF_PREVIEW")
 ATTITUDE_P = _fs3("MC_ROLL_P", "MC_PITCH_P", "MC_YAW_P")
 ATTITUDE_RATE_MAX = FieldSpec((3.5, 3.5, 2.0), 0.1, 50.0, "rad/s", "attitude loop: largest rate setpoint per axis")
 

@@ -7,6 +7,7 @@ duration_s: 3.0
 seed: 1
 # the paper's sec 4.2 experiment plus a delay (tests/test_paper_experiments.py limits)
 vehicle: ../vehicle_ideal.yaml
+controller_config: ../controller_ideal.yaml   # the paper's ideal IMU: no gyro filter
 motor_lag: true
 delay_steps: 1
 start: {airborne: true, altitude_m: 10.0}

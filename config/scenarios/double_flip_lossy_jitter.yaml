@@ -13,6 +13,7 @@ description: >
 duration_s: 5.0
 seed: 1
 vehicle: ../vehicle_ideal.yaml   # isolates the sim link's loss and jitter: nothing else imperfect
+controller_config: ../controller_ideal.yaml   # the paper's ideal IMU: no gyro filter
 motor_lag: true
 link: {loss: 0.1, delay_ms: 0.4, jitter_ms: 2.0, seed: 1}
 start: {airborne: true, altitude_m: 10.0}

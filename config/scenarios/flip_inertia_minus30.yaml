@@ -6,6 +6,7 @@ duration_s: 3.0
 seed: 1
 # the paper's parametric uncertainty on its vehicle (ADRC/PID ratio in the tests)
 vehicle: ../vehicle_ideal.yaml
+controller_config: ../controller_ideal.yaml   # the paper's ideal IMU: no gyro filter
 motor_lag: false
 model_inertia_scale: 0.7
 start: {airborne: true, altitude_m: 10.0}

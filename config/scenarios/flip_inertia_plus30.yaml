@@ -6,6 +6,7 @@ description: >
 duration_s: 3.0
 seed: 1
 vehicle: ../vehicle_ideal.yaml   # the paper's parametric uncertainty on its vehicle
+controller_config: ../controller_ideal.yaml   # the paper's ideal IMU: no gyro filter
 motor_lag: false
 model_inertia_scale: 1.3
 start: {airborne: true, altitude_m: 10.0}

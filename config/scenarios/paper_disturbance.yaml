@@ -6,6 +6,7 @@ description: >
 duration_s: 10.0
 seed: 1
 vehicle: ../vehicle_ideal.yaml   # the paper's sec 4.1 experiment (ISE limit in the tests)
+controller_config: ../controller_ideal.yaml   # the paper's ideal IMU: no gyro filter
 motor_lag: false
 start: {airborne: true, altitude_m: 10.0}
 disturbance: {kind: paper_eq12, axis: y, amplitude: 1.5, units: rad_s2}

@@ -6,6 +6,7 @@ description: >
 duration_s: 3.0
 seed: 1
 vehicle: ../vehicle_ideal.yaml   # the paper's sec 4.2 experiment (tests/test_paper_experiments.py limits)
+controller_config: ../controller_ideal.yaml   # the paper's ideal IMU: no gyro filter
 motor_lag: true
 start: {airborne: true, altitude_m: 10.0}
 maneuver:

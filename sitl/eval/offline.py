@@ -35,12 +35,13 @@ import numpy as np
 
 from autopilot.core.flight_core import FlightCore, ImuInput, RefKind, Setpoint, ThrustKind
 from autopilot.core.flip import ALTITUDE_AFTER_ROTATION_S, FlipPhase
-from autopilot.core.flip_runner import FlipRunner
+from autopilot.core.flip_runner import FlipRunner, ff_preview_s
 from autopilot.core.frames import q_from_euler, q_to_euler
 from autopilot.params.build import build_core
 from sitl.eval.metrics import METRIC_COLUMNS, Metrics, compute_metrics
 from sitl.eval.record import COLUMNS
 from sitl.eval.scenario import AXES, Scenario, sim_plant
+from sitl.plant.esc_telemetry import RPM_PER_RAD_S, EscTelemetry
 from sitl.plant.link_fates import SimLinkCounts, SimTimeLink
 
 
@@ -89,6 +90,10 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
     first = True
     rate_ctrl = core.controller
     link = SimTimeLink(sf.link.impairment(), dt) if sf.link.active else None
+    esc_spec = sim.model.vehicle.esc_telemetry
+    # The served SITL's reports (sitl/server/serve.py send_sample), from the plant's seed.
+    esc = EscTelemetry(esc_spec, sim.seed) if esc_spec.enabled else None
+    rad_per_rpm = 1.0 / RPM_PER_RAD_S
     k_last = -1  # the last step whose sample reached the core
     out = None
     phase = -1
@@ -96,18 +101,28 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
         t = k * dt
         state = sim.state
         imu = sim.sample()
+        rotors = None
+        if esc is not None:
+            esc.record(t, state.rotor_speed_rad_s)
+            r1, r2, r3, r4 = esc.report(t)
+            rotors = (r1 * rad_per_rpm, r2 * rad_per_rpm, r3 * rad_per_rpm, r4 * rad_per_rpm)
         reached = link is None or link.sample_reaches_controller(k)
         if reached or out is None:  # (a lost first sample is still read, so there is a state to record: unanswered)
             if first:
                 core.estimator.update(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, dt)
+                if sf.start.airborne:
+                    # A vehicle found hovering aligned its estimate on the ground and has flown since: a
+                    # thrust-only accelerometer cannot tell its tilt in the air (autopilot/core/estimator.py).
+                    core.estimator.reset_attitude(state.q)
                 core.reanchor(reset_controller=True)
                 first = False
             dt_core = dt if k_last < 0 else (k - k_last) * dt
             k_last = k
             if flip_spec is not None and runner is None and t >= man.start_s - 1e-9:
-                runner = FlipRunner(flip_spec, core.estimator.z_m, core.estimator.q, weight)
+                runner = FlipRunner(flip_spec, core.estimator.z_m, core.estimator.q, weight,
+                                    ff_preview_s(scn.controller.flip_ff_preview_s, core.motor_config.tau_s))
             phase = runner.setpoint(sp) if runner is not None else -1
-            out = core.step(ImuInput(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m), sp, dt_core)
+            out = core.step(ImuInput(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, rotors), sp, dt_core)
             if runner is not None:
                 runner.advance(dt_core)
             if link is not None:

@@ -1,0 +1,234 @@
+"""The rate controller's gyro filters: PX4's and Betaflight's chain, in plain floats.
+
+Not in the paper, whose IMU is ideal. A real gyro carries each rotor's
+vibration at its rotation frequency and the blade-pass multiple, and an
+observer with w_o of a few hundred rad/s turns that into a disturbance
+estimate of the same size as the motors' torque. Per axis, in this order:
+
+1. a second-order Butterworth low-pass at ``cutoff_hz`` (PX4's
+   IMU_GYRO_CUTOFF, ``math::LowPassFilter2p``: bilinear transform, prewarped);
+2. an optional static notch (IMU_GYRO_NF0_FRQ, IMU_GYRO_NF0_BW);
+3. with rotor speeds reported by the ESCs, one notch per rotor per harmonic
+   at h x Omega_i / 2 pi (IMU_GYRO_DNF_HMC harmonics, IMU_GYRO_DNF_BW wide,
+   none below IMU_GYRO_DNF_MIN: Betaflight's RPM filter, PX4's
+   IMU_GYRO_DNF_EN = 1). Only the centre moves, so each update is one cosine
+   per rotor (the harmonics by the Chebyshev recurrence) and no other trig.
+   A tone above Nyquist reaches a 500 Hz sampled gyro at its alias, and a
+   digital notch's coefficients depend on cos(2 pi f / fs) alone, which is
+   the same for f and its alias: the notch sits where the tone lands.
+
+The filters delay what the controller sees. ``torque`` passes the rate
+controller's torque through a second copy of the low-pass, so an observer
+fed it and the filtered gyro sees one consistent system (J d(F w)/dt =
+F tau + F zeta) instead of reading the filter's lag as disturbance;
+``delay_s`` is the low-pass's low-frequency group delay, sqrt(2) / (2 pi f_c),
+which the observer predicts across (autopilot/core/eso.py). The notches'
+phase below their band is left out (a few degrees at the loop's ~10 Hz).
+
+Notch: PX4's ``math::NotchFilter`` (alpha = tan(pi BW / fs), beta =
+-cos(2 pi f / fs)): b0 = b2 = 1 / (1 + alpha), b1 = a1 = 2 beta b0,
+a2 = (1 - alpha) b0, direct form II transposed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.core.frames import Vec3
+
+Quad = tuple[float, float, float, float]
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True, slots=True)
+class GyroFilterConfig:
+    cutoff_hz: float  # IMU_GYRO_CUTOFF; 0 = no low-pass
+    notch_hz: float  # IMU_GYRO_NF0_FRQ; 0 = no static notch
+    notch_bw_hz: float  # IMU_GYRO_NF0_BW
+    rpm_harmonics: int  # IMU_GYRO_DNF_HMC; 0 = no rotor-speed notches (IMU_GYRO_DNF_EN 0)
+    rpm_bw_hz: float  # IMU_GYRO_DNF_BW
+    rpm_min_hz: float  # IMU_GYRO_DNF_MIN: a rotor's notch is off below this (folded) frequency
+
+
+def lowpass_coefficients(cutoff_hz: float, sample_hz: float) -> tuple[float, float, float, float, float]:
+    """(b0, b1, b2, a1, a2) of PX4's LowPassFilter2p; a pass-through at or above Nyquist or for 0 Hz."""
+    if not 0.0 < cutoff_hz < 0.5 * sample_hz:
+        return (1.0, 0.0, 0.0, 0.0, 0.0)
+    fr = sample_hz / cutoff_hz
+    ohm = math.tan(math.pi / fr)
+    c = 1.0 + 2.0 * math.cos(math.pi / 4.0) * ohm + ohm * ohm
+    b0 = ohm * ohm / c
+    return (b0, 2.0 * b0, b0, 2.0 * (ohm * ohm - 1.0) / c, (1.0 - 2.0 * math.cos(math.pi / 4.0) * ohm + ohm * ohm) / c)
+
+
+def lowpass_delay_s(cutoff_hz: float, sample_hz: float) -> float:
+    """Group delay at 0 Hz of the low-pass as built for ``sample_hz``: -d(phase)/d(omega) of its response."""
+    b0, b1, b2, a1, a2 = lowpass_coefficients(cutoff_hz, sample_hz)
+    # For H = B(z)/A(z), the delay at DC in samples is sum(k b_k)/sum(b_k) - sum(k a_k)/sum(a_k).
+    nb, db = b1 + 2.0 * b2, b0 + b1 + b2
+    na, da = a1 + 2.0 * a2, 1.0 + a1 + a2
+    return (nb / db - na / da) / sample_hz
+
+
+class GyroFilter:
+    """The chain for one gyro, and the low-pass's twin for the torque (module docstring)."""
+
+    __slots__ = ("cfg", "_fs", "_lp", "_g", "_t", "_nf", "_nf_s", "_b0_rpm", "_a2_rpm", "_c_min",
+                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_k_hz", "_pending")
+
+    def __init__(self, cfg: GyroFilterConfig) -> None:
+        self.cfg = cfg
+        self._dt_s = -1.0
+        self._pending: Vec3 | None = None
+        self.delay_s = 0.0
+        self._fs = 0.0
+        self._lp = self._nf = (1.0, 0.0, 0.0, 0.0, 0.0)
+        self._b0_rpm = self._a2_rpm = self._c_min = self._k_hz = 0.0
+        self._g = [0.0] * 6  # low-pass state, (s1, s2) per axis
+        self._t = [0.0] * 6
+        self._nf_s = [0.0] * 6
+        self._rpm_s: list[float] = []
+        self._rpm_coef: list[tuple[float, float]] = []
+        self.reset()
+
+    def reset(self, gyro_rad_s: Vec3 | None = None) -> None:
+        """Zero state; with ``gyro_rad_s``, settled at that rate (and no torque) from the next sample on."""
+        self._pending = gyro_rad_s
+        self._g = [0.0] * 6
+        self._t = [0.0] * 6
+        self._nf_s = [0.0] * 6
+        n = 4 * max(0, self.cfg.rpm_harmonics)
+        self._rpm_s = [0.0] * (12 * n)  # DF1: x[n-1], x[n-2], y[n-1], y[n-2] per axis
+        self._rpm_coef = [(1.0, 0.0)] * n  # (beta, on): a notch that is off passes the sample through
+
+    def prime(self, gyro_rad_s: Vec3, torque_nm: Vec3) -> None:
+        """Start every filter settled at these inputs, as if they had been there for ever."""
+        self._settle(self._g, gyro_rad_s, self._lp)
+        self._settle(self._t, torque_nm, self._lp)
+        if self.cfg.notch_hz > 0.0:
+            self._settle(self._nf_s, gyro_rad_s, self._nf)
+
+    @staticmethod
+    def _settle(state: list[float], x: Vec3, coef: tuple[float, float, float, float, float]) -> None:
+        b0, b1, b2, a1, a2 = coef
+        dc = (b0 + b1 + b2) / (1.0 + a1 + a2)
+        for i in range(3):
+            y = dc * x[i]
+            # DF2T at rest: s2 = b2 x - a2 y, s1 = b1 x - a1 y + s2.
+            s2 = b2 * x[i] - a2 * y
+            state[2 * i], state[2 * i + 1] = b1 * x[i] - a1 * y + s2, s2
+
+    def retune(self, dt_s: float) -> None:
+        fs = 1.0 / dt_s
+        c = self.cfg
+        self._fs = fs
+        self._lp = lowpass_coefficients(c.cutoff_hz, fs)
+        self.delay_s = lowpass_delay_s(c.cutoff_hz, fs)
+        if c.notch_hz > 0.0 and c.notch_hz < 0.5 * fs:
+            alpha = math.tan(math.pi * c.notch_bw_hz / fs)
+            b0 = 1.0 / (1.0 + alpha)
+            b1 = -2.0 * math.cos(TWO_PI * c.notch_hz / fs) * b0
+            self._nf = (b0, b1, b0, b1, (1.0 - alpha) * b0)
+        else:
+            self._nf = (1.0, 0.0, 0.0, 0.0, 0.0)
+        alpha = math.tan(math.pi * min(c.rpm_bw_hz, 0.45 * fs) / fs)
+        self._b0_rpm = 1.0 / (1.0 + alpha)
+        self._a2_rpm = (1.0 - alpha) * self._b0_rpm
+        self._c_min = math.cos(TWO_PI * min(c.rpm_min_hz, 0.5 * fs) / fs)
+        self._k_hz = 1.0 / (TWO_PI * fs)  # rad/s of rotor speed -> cycles per sample
+        self._dt_s = dt_s
+
+    def set_rotor_speeds(self, speed_rad_s: Quad) -> None:
+        """Move the rotor notches to the reported speeds (one cosine per rotor)."""
+        hm = self.cfg.rpm_harmonics
+        if hm <= 0:
+            return
+        coef = self._rpm_coef
+        c_min = self._c_min
+        k = TWO_PI * self._k_hz
+        j = 0
+        for w in speed_rad_s:
+            c1 = math.cos(w * k) if w > 0.0 else 1.0
+            cp, c = 1.0, c1
+            for _ in range(hm):
+                # Off below the least frequency (folded: cos is above cos(2 pi f_min / fs)).
+                coef[j] = (-c, 1.0 if c < c_min else 0.0)
+                j += 1
+                cp, c = c, 2.0 * c1 * c - cp
+        return
+
+    def gyro(self, gyro_rad_s: Vec3, dt_s: float) -> Vec3:
+        """One filtered gyro sample."""
+        if dt_s != self._dt_s:
+            self.retune(dt_s)
+        if self._pending is not None:
+            self.prime(self._pending, (0.0, 0.0, 0.0))
+            self._pending = None
+        b0, b1, b2, a1, a2 = self._lp
+        s = self._g
+        x0, x1, x2 = gyro_rad_s
+        y0 = b0 * x0 + s[0]
+        s[0] = b1 * x0 - a1 * y0 + s[1]
+        s[1] = b2 * x0 - a2 * y0
+        y1 = b0 * x1 + s[2]
+        s[2] = b1 * x1 - a1 * y1 + s[3]
+        s[3] = b2 * x1 - a2 * y1
+        y2 = b0 * x2 + s[4]
+        s[4] = b1 * x2 - a1 * y2 + s[5]
+        s[5] = b2 * x2 - a2 * y2
+        if self.cfg.notch_hz > 0.0:
+            b0, b1, _, _, a2 = self._nf
+            s = self._nf_s
+            x0, x1, x2 = y0, y1, y2
+            y0 = b0 * x0 + s[0]
+            s[0] = b1 * (x0 - y0) + s[1]
+            s[1] = b0 * x0 - a2 * y0
+            y1 = b0 * x1 + s[2]
+            s[2] = b1 * (x1 - y1) + s[3]
+            s[3] = b0 * x1 - a2 * y1
+            y2 = b0 * x2 + s[4]
+            s[4] = b1 * (x2 - y2) + s[5]
+            s[5] = b0 * x2 - a2 * y2
+        coef = self._rpm_coef
+        if coef:
+            # Direct form I (state: the last two inputs and outputs): a notch that moves every step rings
+            # far less in it than in the transposed form II, which carries the old coefficients' products
+            # (Betaflight's RPM filter runs biquadFilterApplyDF1 for the same reason).
+            b0, a2 = self._b0_rpm, self._a2_rpm
+            s = self._rpm_s
+            i = 0
+            for beta, on in coef:
+                if on:
+                    a1 = 2.0 * beta * b0
+                    x0, x1, x2 = y0, y1, y2
+                    y0 = b0 * (x0 + s[i + 1]) + a1 * (s[i] - s[i + 2]) - a2 * s[i + 3]
+                    s[i + 1], s[i], s[i + 3], s[i + 2] = s[i], x0, s[i + 2], y0
+                    y1 = b0 * (x1 + s[i + 5]) + a1 * (s[i + 4] - s[i + 6]) - a2 * s[i + 7]
+                    s[i + 5], s[i + 4], s[i + 7], s[i + 6] = s[i + 4], x1, s[i + 6], y1
+                    y2 = b0 * (x2 + s[i + 9]) + a1 * (s[i + 8] - s[i + 10]) - a2 * s[i + 11]
+                    s[i + 9], s[i + 8], s[i + 11], s[i + 10] = s[i + 8], x2, s[i + 10], y2
+                else:
+                    # Off, it passes the sample and its state follows it, so turning it on again later starts
+                    # from the signal of then, not from the one it was left with.
+                    s[i + 1], s[i], s[i + 3], s[i + 2] = s[i], y0, s[i + 2], y0
+                    s[i + 5], s[i + 4], s[i + 7], s[i + 6] = s[i + 4], y1, s[i + 6], y1
+                    s[i + 9], s[i + 8], s[i + 11], s[i + 10] = s[i + 8], y2, s[i + 10], y2
+                i += 12
+        return (y0, y1, y2)
+
+    def torque(self, torque_nm: Vec3) -> Vec3:
+        """The low-pass's twin: the torque as the filtered gyro will see its effect (after ``gyro``)."""
+        b0, b1, b2, a1, a2 = self._lp
+        s = self._t
+        x0, x1, x2 = torque_nm
+        y0 = b0 * x0 + s[0]
+        s[0] = b1 * x0 - a1 * y0 + s[1]
+        s[1] = b2 * x0 - a2 * y0
+        y1 = b0 * x1 + s[2]
+        s[2] = b1 * x1 - a1 * y1 + s[3]
+        s[3] = b2 * x1 - a2 * y1
+        y2 = b0 * x2 + s[4]
+        s[4] = b1 * x2 - a1 * y2 + s[5]
+        s[5] = b2 * x2 - a2 * y2
+        return (y0, y1, y2)
