@@ -62,9 +62,14 @@ def bench_pack(n: int) -> list[float]:
     return time_calls(lambda: msg.pack(mav), n)
 
 
-def bench_controller(n: int) -> list[float]:
-    """FlightCore.step through a whole flip: estimator + reference + ESO + law + allocator + motor model."""
-    scn = load_scenario(SCENARIOS / "paper_double_flip.yaml")
+def bench_controller(n: int, realistic: bool = False) -> list[float]:
+    """FlightCore.step through a whole flip: estimator + reference + ESO + law + allocator + motor model.
+
+    ``realistic``: the realistic profile's controller (config/controller.yaml: the gyro low-pass, the rotor-speed
+    notches, the motor torque limits) fed rotor speeds with every sample, as ESC telemetry gives them (the last
+    command's, a stand-in: the cost is the same); else the idealised vehicle's (config/controller_ideal.yaml).
+    """
+    scn = load_scenario(SCENARIOS / ("paper_double_flip_realistic.yaml" if realistic else "paper_double_flip.yaml"))
     core = make_core(scn, "adrc")
     dt = 1.0 / scn.rate_hz
     imu = ImuInput((0.0, 0.0, 0.0), (0.0, 0.0, -9.81), 10.0)
@@ -75,14 +80,20 @@ def bench_controller(n: int) -> list[float]:
     samples: list[float] = []
     pc = time.perf_counter_ns
     k = 0
+    w_max = scn.model.rotor_speed_max_rad_s
+    cmd = (0.5, 0.5, 0.5, 0.5)
     while len(samples) < n:
         if k % 1000 == 0:
             runner = FlipRunner(DOUBLE_FLIP, -10.0, core.estimator.q, 10.13)
         runner.setpoint(sp)
         w = sp.rate_rad_s
-        imu = ImuInput((w[0], w[1], w[2]), (0.0, 0.0, -9.81), 10.0)
+        rotors = None
+        if realistic:
+            u = cmd
+            rotors = (u[0] * w_max, u[1] * w_max, u[2] * w_max, u[3] * w_max)
+        imu = ImuInput((w[0], w[1], w[2]), (0.0, 0.0, -9.81), 10.0, rotors)
         t0 = pc()
-        core.step(imu, sp, dt)
+        cmd = core.step(imu, sp, dt).motor_cmd
         samples.append((pc() - t0) / 1000.0)
         runner.advance(dt)
         k += 1
@@ -165,12 +176,15 @@ def run(quick: bool = False) -> list[Row]:
     pack = bench_pack(n)
     pack_med = statistics.median(pack)
     ctrl = bench_controller(n)
+    real = bench_controller(n, realistic=True)
     pl = bench_plant(n // 2)
     loop = bench_closed_loop(2 if quick else 6)
     return [
         Row("pymavlink pack HIL_ACTUATOR_CONTROLS (floor)", pack_med, _pct(pack, 0.99), "us"),
         Row("controller step (est+ref+ESO+law+alloc+motors)", statistics.median(ctrl), _pct(ctrl, 0.99), "us",
             "<= 15 us median", f"x {statistics.median(ctrl) / pack_med:.1f} pack"),
+        Row("controller step, gyro filters + rotor speeds", statistics.median(real), _pct(real, 0.99), "us",
+            "<= 1.25 x above", f"x {statistics.median(real) / statistics.median(ctrl):.2f} above"),
         Row("plant step (RK4, 4 sub-steps), ideal", statistics.median(pl), _pct(pl, 0.99), "us", "",
             f"x {statistics.median(pl) / pack_med:.1f} pack"),
         Row("closed loop in-process, 500 Hz", statistics.median(loop), min(loop), "steps/s",

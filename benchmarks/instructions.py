@@ -42,7 +42,7 @@ def recording(self, imu, sp, dt):
     calls.append((imu, copy.copy(sp), dt))
     return step(self, imu, sp, dt)
 FlightCore.step = recording
-bench.bench_controller({total})
+bench.bench_controller({total}, realistic={realistic})
 FlightCore.step = step
 core = first[0]
 for imu, sp, dt in calls[:n]:
@@ -108,11 +108,16 @@ def main(argv: list[str] | None = None) -> int:
             ratio = f"  x {n / per[(c, 'ideal')]:.3f} ideal" if p != "ideal" else ""
             print(f"in-process loop, paper flip, {p:9s} {c:4s}: {n:,.0f} instructions per step{ratio}")
         return 0
-    script = CHILD.format(repo=str(REPO), total=WARMUP + args.steps)
-    base = _instructions(script, WARMUP)
-    more = _instructions(script, WARMUP + args.steps)
-    print(f"FlightCore.step: {(more - base) / args.steps:,.0f} instructions per step "
-          f"(callgrind, {args.steps} steps of the bench's double flip)")
+    per = {}
+    for realistic in (False, True):
+        script = CHILD.format(repo=str(REPO), total=WARMUP + args.steps, realistic=realistic)
+        base = _instructions(script, WARMUP)
+        more = _instructions(script, WARMUP + args.steps)
+        per[realistic] = (more - base) / args.steps
+    print(f"FlightCore.step: {per[False]:,.0f} instructions per step "
+          f"(callgrind, {args.steps} steps of the bench's double flip, the idealised vehicle's controller)")
+    print(f"FlightCore.step with the gyro filters and rotor speeds: {per[True]:,.0f} instructions per step "
+          f"(x {per[True] / per[False]:.3f})")
     return 0
 
 

@@ -47,8 +47,12 @@ class Flight:
     truth: np.ndarray
 
 
-def fly(tmp: Path, *flip_args: str, speed: float = 0.0, sim_duration_s: float | None = None) -> Flight:
+def fly(tmp: Path, *flip_args: str, speed: float = 0.0, sim_duration_s: float | None = None,
+        vehicle: str | None = None) -> Flight:
+    """One flight; the SITL's default vehicle (config/vehicle.yaml, the realistic one) unless ``vehicle``."""
     extra = ["--duration", str(sim_duration_s)] if sim_duration_s is not None else []
+    if vehicle is not None:
+        extra += ["--vehicle", str(harness.REPO / vehicle)]
     sitl, sim_port = harness.start_sitl(tmp, seed=1, speed=speed, extra=extra)
     procs = [sitl]
     try:
@@ -101,16 +105,17 @@ def onboard_pitch_runs(tmp_path_factory: pytest.TempPathFactory) -> list[Flight]
     return []
 
 
-def onboard_pitch(runs: list[Flight], tmp_path_factory: pytest.TempPathFactory, n: int) -> list[Flight]:
+def onboard_pitch(runs: list[Flight], tmp_path_factory: pytest.TempPathFactory, n: int,
+                  vehicle: str | None = None) -> list[Flight]:
     while len(runs) < n:
         runs.append(fly(tmp_path_factory.mktemp("onboard_pitch"), "--axis", "pitch", "--turns", "2",
-                        sim_duration_s=SIM_DURATION_S))
+                        sim_duration_s=SIM_DURATION_S, vehicle=vehicle))
     return runs[:n]
 
 
 def test_onboard_double_pitch_flip_rotates_720_deg_and_lands(onboard_pitch_runs: list[Flight],
                                                              tmp_path_factory: pytest.TempPathFactory) -> None:
-    (f,) = onboard_pitch(onboard_pitch_runs, tmp_path_factory, 1)
+    (f,) = onboard_pitch([], tmp_path_factory, 1)  # the realistic vehicle
     check_flight(f, WY, 720.0, 10.0)
     assert "FLIP: complete, level" in f.gcs.stderr
 
@@ -119,7 +124,7 @@ def armed_segment(text: str) -> list[str]:
     """Truth-log rows from arming to the end of the flight, the time column made relative.
 
     The script arms whenever it gets round to it, but before that the vehicle rests on the
-    ground, disarmed, noise-free: every row is the same. From arming on, the onboard
+    ground, disarmed, noise-free (the idealised vehicle): every row is the same. From arming on, the onboard
     sequence runs on the vehicle's clock, so these rows must match to the last bit.
     """
     rows = text.splitlines()[1:]
@@ -132,7 +137,10 @@ def armed_segment(text: str) -> list[str]:
 
 def test_onboard_flip_with_the_same_seed_gives_bit_identical_truth_logs(
         onboard_pitch_runs: list[Flight], tmp_path_factory: pytest.TempPathFactory) -> None:
-    a, b = onboard_pitch(onboard_pitch_runs, tmp_path_factory, 2)
+    # The idealised vehicle: its IMU is noise-free, so the samples before arming (as many as the script's
+    # pace makes them) leave nothing behind. The realistic one's noise stream is indexed by sample, so where
+    # arming falls in it depends on that pace, and two flights differ from arming on.
+    a, b = onboard_pitch(onboard_pitch_runs, tmp_path_factory, 2, vehicle="config/vehicle_ideal.yaml")
     assert a.gcs.returncode == 0 and b.gcs.returncode == 0
     sa, sb = armed_segment(a.truth_path.read_text()), armed_segment(b.truth_path.read_text())
     assert len(sa) > 1000

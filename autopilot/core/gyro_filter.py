@@ -75,7 +75,7 @@ class GyroFilter:
     """The chain for one gyro, and the low-pass's twin for the torque (module docstring)."""
 
     __slots__ = ("cfg", "_fs", "_lp", "_g", "_t", "_nf", "_nf_s", "_b0_rpm", "_a2_rpm", "_c_min",
-                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_k_hz", "_pending")
+                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_k_hz", "_pending", "_lp_on", "_nf_on")
 
     def __init__(self, cfg: GyroFilterConfig) -> None:
         self.cfg = cfg
@@ -84,6 +84,7 @@ class GyroFilter:
         self.delay_s = 0.0
         self._fs = 0.0
         self._lp = self._nf = (1.0, 0.0, 0.0, 0.0, 0.0)
+        self._lp_on = self._nf_on = False
         self._b0_rpm = self._a2_rpm = self._c_min = self._k_hz = 0.0
         self._g = [0.0] * 6  # low-pass state, (s1, s2) per axis
         self._t = [0.0] * 6
@@ -106,8 +107,13 @@ class GyroFilter:
         """Start every filter settled at these inputs, as if they had been there for ever."""
         self._settle(self._g, gyro_rad_s, self._lp)
         self._settle(self._t, torque_nm, self._lp)
-        if self.cfg.notch_hz > 0.0:
+        if self._nf_on:
             self._settle(self._nf_s, gyro_rad_s, self._nf)
+        s = self._rpm_s
+        for i in range(0, len(s), 12):  # DF1 at rest: every past input and output is the sample
+            s[i] = s[i + 1] = s[i + 2] = s[i + 3] = gyro_rad_s[0]
+            s[i + 4] = s[i + 5] = s[i + 6] = s[i + 7] = gyro_rad_s[1]
+            s[i + 8] = s[i + 9] = s[i + 10] = s[i + 11] = gyro_rad_s[2]
 
     @staticmethod
     def _settle(state: list[float], x: Vec3, coef: tuple[float, float, float, float, float]) -> None:
@@ -124,6 +130,7 @@ class GyroFilter:
         c = self.cfg
         self._fs = fs
         self._lp = lowpass_coefficients(c.cutoff_hz, fs)
+        self._lp_on = self._lp != (1.0, 0.0, 0.0, 0.0, 0.0)
         self.delay_s = lowpass_delay_s(c.cutoff_hz, fs)
         if c.notch_hz > 0.0 and c.notch_hz < 0.5 * fs:
             alpha = math.tan(math.pi * c.notch_bw_hz / fs)
@@ -132,6 +139,7 @@ class GyroFilter:
             self._nf = (b0, b1, b0, b1, (1.0 - alpha) * b0)
         else:
             self._nf = (1.0, 0.0, 0.0, 0.0, 0.0)
+        self._nf_on = self._nf != (1.0, 0.0, 0.0, 0.0, 0.0)
         alpha = math.tan(math.pi * min(c.rpm_bw_hz, 0.45 * fs) / fs)
         self._b0_rpm = 1.0 / (1.0 + alpha)
         self._a2_rpm = (1.0 - alpha) * self._b0_rpm
@@ -147,6 +155,16 @@ class GyroFilter:
         coef = self._rpm_coef
         c_min = self._c_min
         k = TWO_PI * self._k_hz
+        if hm == 1:  # the fundamental only (the default): four cosines, no recurrence
+            cos = math.cos
+            w1, w2, w3, w4 = speed_rad_s
+            c1, c2, c3, c4 = cos(w1 * k), cos(w2 * k), cos(w3 * k), cos(w4 * k)
+            # (a stopped rotor has cos 1, above cos(2 pi f_min / fs): off like any slow one)
+            coef[0] = (-c1, c1 < c_min)
+            coef[1] = (-c2, c2 < c_min)
+            coef[2] = (-c3, c3 < c_min)
+            coef[3] = (-c4, c4 < c_min)
+            return
         j = 0
         for w in speed_rad_s:
             c1 = math.cos(w * k) if w > 0.0 else 1.0
@@ -165,19 +183,20 @@ class GyroFilter:
         if self._pending is not None:
             self.prime(self._pending, (0.0, 0.0, 0.0))
             self._pending = None
-        b0, b1, b2, a1, a2 = self._lp
-        s = self._g
-        x0, x1, x2 = gyro_rad_s
-        y0 = b0 * x0 + s[0]
-        s[0] = b1 * x0 - a1 * y0 + s[1]
-        s[1] = b2 * x0 - a2 * y0
-        y1 = b0 * x1 + s[2]
-        s[2] = b1 * x1 - a1 * y1 + s[3]
-        s[3] = b2 * x1 - a2 * y1
-        y2 = b0 * x2 + s[4]
-        s[4] = b1 * x2 - a1 * y2 + s[5]
-        s[5] = b2 * x2 - a2 * y2
-        if self.cfg.notch_hz > 0.0:
+        x0, x1, x2 = y0, y1, y2 = gyro_rad_s
+        if self._lp_on:
+            b0, b1, b2, a1, a2 = self._lp
+            s = self._g
+            y0 = b0 * x0 + s[0]
+            s[0] = b1 * x0 - a1 * y0 + s[1]
+            s[1] = b2 * x0 - a2 * y0
+            y1 = b0 * x1 + s[2]
+            s[2] = b1 * x1 - a1 * y1 + s[3]
+            s[3] = b2 * x1 - a2 * y1
+            y2 = b0 * x2 + s[4]
+            s[4] = b1 * x2 - a1 * y2 + s[5]
+            s[5] = b2 * x2 - a2 * y2
+        if self._nf_on:
             b0, b1, _, _, a2 = self._nf
             s = self._nf_s
             x0, x1, x2 = y0, y1, y2
@@ -219,6 +238,8 @@ class GyroFilter:
 
     def torque(self, torque_nm: Vec3) -> Vec3:
         """The low-pass's twin: the torque as the filtered gyro will see its effect (after ``gyro``)."""
+        if not self._lp_on:
+            return torque_nm
         b0, b1, b2, a1, a2 = self._lp
         s = self._t
         x0, x1, x2 = torque_nm

@@ -195,10 +195,12 @@ class MotorModel:
             o1, o2, o3, o4 = h[0]
             r1, r2, r3, r4 = speed_frac
             s1, s2, s3, s4 = self._speed
-            self._speed = (s1 + (r1 - o1), s2 + (r2 - o2), s3 + (r3 - o3), s4 + (r4 - o4))
-            # The history moves by the same amount: a later report corrects only what this one did not.
             d1, d2, d3, d4 = r1 - o1, r2 - o2, r3 - o3, r4 - o4
-            self._history = deque((p1 + d1, p2 + d2, p3 + d3, p4 + d4) for p1, p2, p3, p4 in h)
+            self._speed = (s1 + d1, s2 + d2, s3 + d3, s4 + d4)
+            if len(h) > 1:
+                # The later entries move by the same amount: a later report corrects only what this one did
+                # not. (With one entry, the usual one-sample-old report, it is dropped at the next command.)
+                self._history = deque((p1 + d1, p2 + d2, p3 + d3, p4 + d4) for p1, p2, p3, p4 in h)
         else:
             self._speed = speed_frac
 

@@ -38,6 +38,8 @@ CUSTOM_MODE_FLAG = 1
 LOCKSTEP_FLAG = 1
 SIOCGSTAMPNS = 0x8907  # Linux: kernel receive time of the last datagram read from a socket
 ZERO_CONTROLS = (0.0,) * 16
+RAD_S_PER_RPM = 2.0 * math.pi / 60.0
+RPM_MAX = 200_000  # beyond any hobby motor (a 2212 at 16.8 V is ~15,000 rpm): a larger report is not a rotor
 
 
 def baro_altitude_m(hs: mavlink_fast.HilSensor) -> float | None:
@@ -88,12 +90,18 @@ class SimStepper:
         self._peer_seen = -1e9
         self._last_frame: bytes | None = None
         self.duplicates = 0
+        self._esc: tuple[int, tuple[float, float, float, float]] | None = None  # (time_usec, rad/s) last ESC_STATUS
         self.imu_watch = ImuWatch(commander.cfg.dt_nominal_s)
 
     def on_datagram(self, data: bytes, addr: tuple[str, int]) -> None:
         t0 = time.perf_counter_ns()
         hs = mavlink_fast.decode_hil_sensor(data)
         if hs is None:
+            esc = mavlink_fast.decode_esc_status(data)
+            if esc is not None and addr == self.peer:
+                self._on_esc_status(*esc)
+                self.link.accept_decoded(data)
+                return
             self.link.parse(data)  # heartbeats, HIL_STATE_QUATERNION...: logged and counted, not used
             return
         if addr != self.peer:
@@ -124,6 +132,15 @@ class SimStepper:
         wait = NO_WAIT if self.times.full else self._wait_ns(time.time_ns() - (time.perf_counter_ns() - t0))
         self.step(hs, addr, t0, wait, behind)
 
+    def _on_esc_status(self, time_usec: int, index: int, rpm: tuple[int, int, int, int]) -> None:
+        """Keep the plant's rotor rpm for the HIL_SENSOR of the same time_usec (the SITL sends it just before)."""
+        if index != 0 or not all(0 <= r <= RPM_MAX for r in rpm):
+            self.link.reject("ESC_STATUS out of range", f"index {index} rpm {rpm}")
+            self._esc = None
+            return
+        k = RAD_S_PER_RPM
+        self._esc = (time_usec, (rpm[0] * k, rpm[1] * k, rpm[2] * k, rpm[3] * k))
+
     def _wait_ns(self, t0_wall_ns: int) -> int:
         """How long the sample sat in our socket before its step began: the queueing that load adds."""
         if self._fd is None:
@@ -143,7 +160,10 @@ class SimStepper:
              behind: bool = False) -> None:
         self._before_step()
         c = self.cmd
-        imu = ImuInput(hs.gyro, hs.acc, baro_altitude_m(hs))
+        esc = self._esc
+        # Rotor speeds only from the report of this very sample: an older one would steer the motor model.
+        rotors = esc[1] if esc is not None and esc[0] == hs.time_usec else None
+        imu = ImuInput(hs.gyro, hs.acc, baro_altitude_m(hs), rotors)
         out = c.step(imu, hs.time_usec * 1e-6, self._clock())
         armed = c.armed
         if not armed:

@@ -46,10 +46,13 @@ MSG_ID_HIL_ACTUATOR_CONTROLS = 93
 CRC_EXTRA_HIL_ACTUATOR_CONTROLS = 47
 MSG_ID_HIL_SENSOR = 107
 CRC_EXTRA_HIL_SENSOR = 108
+MSG_ID_ESC_STATUS = 291  # the plant's rotor rpm before each HIL_SENSOR, when it has ESC telemetry
+CRC_EXTRA_ESC_STATUS = 10
 
 # Payloads in wire (size-sorted) order.
 _ACT = struct.Struct("<QQ16fB")  # time_usec, flags, controls[16], mode
 _SENS = struct.Struct("<QfffffffffffffIB")  # time_usec, acc, gyro, mag, abs/diff p, p_alt, temp, fields, id
+_ESC = struct.Struct("<Q4i4f4fB")  # time_usec, rpm[4], voltage[4], current[4], index
 _HEADER = struct.Struct("<BBBBBBBHB")  # magic, len, incompat, compat, seq, sysid, compid, msgid lo16, hi8
 _CRC = struct.Struct("<H")
 ACT_PAYLOAD_LEN = _ACT.size  # 81
@@ -61,6 +64,10 @@ _SENS_EXTRA = bytes((CRC_EXTRA_HIL_SENSOR,))
 # Bytes 7..9 of a frame: the 24-bit message id.
 _ACT_ID = MSG_ID_HIL_ACTUATOR_CONTROLS.to_bytes(3, "little")
 _SENS_ID = MSG_ID_HIL_SENSOR.to_bytes(3, "little")
+ESC_PAYLOAD_LEN = _ESC.size  # 57
+_ESC_PAD = bytes(ESC_PAYLOAD_LEN)
+_ESC_EXTRA = bytes((CRC_EXTRA_ESC_STATUS,))
+_ESC_ID = MSG_ID_ESC_STATUS.to_bytes(3, "little")
 
 
 def _crc_table() -> tuple[int, ...]:
@@ -198,3 +205,12 @@ def decode_hil_sensor(datagram: bytes) -> HilSensor | None:
     v = _SENS.unpack(p)
     return _make_sensor(datagram[4], datagram[5], datagram[6], v[0], v[1:4], v[4:7], v[7:10],
                         v[10], v[11], v[12], v[13], v[14], v[15])
+
+
+def decode_esc_status(datagram: bytes) -> tuple[int, int, tuple[int, int, int, int]] | None:
+    """(time_usec, index, rpm of its four ESCs) from one complete ESC_STATUS frame, or None."""
+    p = _payload(datagram, _ESC_ID, _ESC_EXTRA, ESC_PAYLOAD_LEN, _ESC_PAD)
+    if p is None:
+        return None
+    v = _ESC.unpack(p)
+    return v[0], v[13], (v[1], v[2], v[3], v[4])
