@@ -1,7 +1,8 @@
 # The controller of the idealised vehicle (config/vehicle_ideal.yaml, the paper's): config/controller.yaml
-# without the gyro filters. The paper's IMU is ideal, with no vibration to filter, and a filter's lag costs
-# the sec 4.1 disturbance estimate (ISE 0.94 with the realistic profile's 25 Hz low-pass, against the
-# paper-reproduction limit 0.8). On a real airframe the filters are the airframe's tuning, as PX4's
+# tuned for rotors that do what the paper's do. No gyro filters: the paper's IMU is ideal, with no vibration
+# to filter, and a filter's lag costs the sec 4.1 disturbance estimate (ISE 0.94 with the realistic profile's
+# 25 Hz low-pass, against the paper-reproduction limit 0.8). The deadbeat lead and no lag estimate: the
+# model's lag is the plant's exactly. On a real airframe these are the airframe's tuning, as PX4's
 # IMU_GYRO_CUTOFF is; every other key is config/controller.yaml's (autopilot/params/defs.py has them all).
 altitude:        # as config/controller.yaml
   pos_p_1_s: 1.5
@@ -9,3 +10,7 @@ altitude:        # as config/controller.yaml
 gyro_filter:
   cutoff_hz: 0.0     # IMU_GYRO_CUTOFF 0: no low-pass
   rpm_harmonics: 0   # IMU_GYRO_DNF_EN 0: no rotor-speed notches
+adrc:
+  motor_lead_tau_s: 0.0  # the deadbeat lead: rotors that accelerate as hard as asked reach the target in a step
+  estimate_lag: false    # the lag is told exactly (25 ms, or none on the lag-free scenarios)
+flip_ff_preview_s: 0.008  # rotors that answer in a step need less preview than the realistic ones' 16 ms

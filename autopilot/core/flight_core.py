@@ -9,6 +9,7 @@ simulated time), so the same object flies offline and over MAVLink.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass, field
@@ -18,6 +19,7 @@ from autopilot.core.altitude import AltitudeController
 from autopilot.core.estimator import Estimator
 from autopilot.core.frames import QUAT_IDENTITY, ZERO3, Quat, Vec3
 from autopilot.core.gyro_filter import GyroFilter, GyroFilterConfig
+from autopilot.core.lag_estimator import RPM_FIT_CHANGE, LagEstimator, RotorLagFit
 from autopilot.core.motor_model import MotorModel, MotorModelConfig
 from autopilot.core.rate_control import RateController, RateInput
 from autopilot.core.reference import ReferenceGenerator
@@ -101,10 +103,14 @@ class FlightCore:
     def __post_init__(self) -> None:
         self.gyro_filters = GyroFilter(self.gyro_filter)
         self._observer = self.controller.rate_hat_rad_s is not None
+        self._lag_est: LagEstimator | None = None
+        self._lag_dt_s = -1.0
         self.allocator = Allocator(self.vehicle)
         self._rate_input = RateInput(QUAT_IDENTITY, ZERO3, QUAT_IDENTITY, ZERO3, ZERO3)
         self._yaw_nm = 0.0
         self.motors = MotorModel(self.motor_config, self.vehicle.rotor_thrust_max_n)
+        self._rpm_fit = RotorLagFit(self.motor_config.rpm_delay_steps)
+        self._arm_lag_estimate()
 
     def set_attitude_gains(self, gains: AttitudeLoopGains) -> None:
         self.attitude_gains = gains
@@ -115,6 +121,7 @@ class FlightCore:
         built around this one's estimator did."""
         self.controller = controller
         self._observer = controller.rate_hat_rad_s is not None
+        self._arm_lag_estimate()
         controller.reset(self.estimator.last_gyro_rad_s)
         self.altitude.reset()
         self._yaw_nm = 0.0
@@ -123,6 +130,21 @@ class FlightCore:
         """New motor model parameters, keeping the modelled rotor speeds."""
         self.motor_config = cfg
         self.motors.set_config(cfg)
+        self._arm_lag_estimate()
+
+    def _arm_lag_estimate(self) -> None:
+        """Estimate the rotor lag in flight when the controller is told none (autopilot/core/lag_estimator.py);
+        ESC telemetry, once it reports, makes it needless (the model then follows the measured rotors)."""
+        want = self.motor_config.estimate_lag and self._observer
+        self._lag_est = LagEstimator(self.vehicle.inertia_kg_m2, self.motor_config.tau_s) if want else None
+        self._lag_dt_s = -1.0
+        if self._lag_est is not None:
+            self.motors.set_config(dataclasses.replace(self.motor_config, tau_s=self._lag_est.lag_s))
+
+    @property
+    def estimated_lag_s(self) -> float | None:
+        """The in-flight estimate of the rotor time constant (None: not estimating)."""
+        return self._lag_est.lag_s if self._lag_est is not None else None
 
     def set_gyro_filter(self, cfg: GyroFilterConfig) -> None:
         """New gyro filters; a change restarts them settled at the last gyro sample."""
@@ -169,6 +191,17 @@ class FlightCore:
         if rotors is not None:
             filters.set_rotor_speeds(rotors)
         g_f = filters.gyro(g, dt_s)
+        lag_est = self._lag_est
+        if lag_est is not None:
+            if rotors is not None:  # the model follows the measured rotors now: back to the configured lag
+                self._lag_est = lag_est = None
+                self.motors.set_config(self.motor_config)
+            else:
+                if dt_s != self._lag_dt_s:
+                    lag_est.retune(dt_s, filters.lowpass)
+                    self._lag_dt_s = dt_s
+                if lag_est.update(g_f):
+                    self.motors.set_config(dataclasses.replace(self.motor_config, tau_s=lag_est.lag_s))
         # One RateInput per core, refilled: the controllers read it during update and keep no reference.
         ri = self._rate_input
         ri.q, ri.rate_rad_s, ri.q_d, ri.rate_d_rad_s, ri.rate_d_dot_rad_s2 = (q, g_f, ref.q_d, ref.rate_d_rad_s,
@@ -187,6 +220,12 @@ class FlightCore:
         motors = self.motors
         if rotors is not None:
             motors.observe_rad_s(rotors)
+            if self.motor_config.estimate_lag and self._observer:
+                k = 1.0 / self.motor_config.rotor_speed_max_rad_s
+                tau = self._rpm_fit.update((rotors[0] * k, rotors[1] * k, rotors[2] * k, rotors[3] * k), dt_s)
+                now = motors.cfg.tau_s
+                if tau is not None and abs(tau - now) > RPM_FIT_CHANGE * now:
+                    motors.set_config(dataclasses.replace(self.motor_config, tau_s=tau))
         lead = sp.airmode
         if sp.motors_on:
             bounds, yaw_alpha = motors.plan(dt_s, lead)
@@ -202,10 +241,14 @@ class FlightCore:
         # No lead near the ground (airmode off): from stopped rotors a one-step lead
         # would kick full throttle at arming.
         cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
+        if rotors is not None:
+            self._rpm_fit.push_command(cmd)
         acting = self.allocator.torque_of(thrusts)
         acting = (acting[0], acting[1], acting[2] + yaw_react_nm)
         if self._observer:  # the observer sees the torque through the gyro's low-pass (gyro_filter.py)
             acting = filters.torque(acting)
+            if lag_est is not None:
+                lag_est.push_torque(alloc.torque_nm)
         self.controller.push_delivered(alloc.torque_nm, acting)
         return CoreOutput(cmd, torque, alloc, q, z_m, vz_m_s, ref.q_d, ref.rate_d_rad_s,
                           self.controller.zeta_hat_nm, True)

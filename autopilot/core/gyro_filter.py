@@ -147,6 +147,11 @@ class GyroFilter:
         self._k_hz = 1.0 / (TWO_PI * fs)  # rad/s of rotor speed -> cycles per sample
         self._dt_s = dt_s
 
+    @property
+    def lowpass(self) -> tuple[float, float, float, float, float]:
+        """The low-pass's (b0, b1, b2, a1, a2) at the last dt (a pass-through before the first sample)."""
+        return self._lp
+
     def set_rotor_speeds(self, speed_rad_s: Quad) -> None:
         """Move the rotor notches to the reported speeds (one cosine per rotor)."""
         hm = self.cfg.rpm_harmonics

@@ -60,6 +60,7 @@ class MotorModelConfig:
     drag_torque_coef: float = 0.0  # k_m k_f: a rotor's drag torque is this x Omega^2 (N m s^2)
     esc_brake: bool = True  # the ESC may pull a rotor down at -Q_max (else it coasts on its drag)
     rpm_delay_steps: int = 1  # a rotor-speed report describes the rotors this many samples back (item 5)
+    estimate_lag: bool = True  # tau_s 0: the flight core estimates the lag in flight (lag_estimator.py)
 
 
 class MotorModel:

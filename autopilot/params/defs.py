@@ -61,7 +61,7 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("ADRC_RHO", 25.0, 0.0, 200.0, "1/s", "Bounded law eq 11: weight rho of the attitude error in s"),
     _f("ADRC_SAT_N", 250.0, 1.0, 5000.0, "rad/s^2", "Bounded law eq 11: saturation N of the feedback acceleration"),
     _f("ADRC_MOTOR_TAU", 0.025, 0.0, 0.5, "s", "Rotor lag of the controller's motor model (ESO input and lead)"),
-    _i("MOT_LEAD_EN", 1, 0, 1, "1: lead rotor commands so the modelled rotors reach their target in one step"),
+    _i("MOT_LEAD_EN", 1, 0, 1, "1: lead rotor commands so the modelled rotors answer faster (to motor_lead_tau_s)"),
     _i("ATT_CTRL", 0, 0, 1, "Rate controller: 0 ADRC, 1 PID baseline"),
     # Attitude loop (STABILIZED, ALTCTL, level recovery)
     _f("MC_ROLL_P", 6.5, 0.0, 12.0, "1/s", "Roll attitude P: rad/s of rate setpoint per rad of roll error"),
@@ -106,7 +106,8 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("COM_ARM_TILT", 30.0, 1.0, 90.0, "deg", "Maximum tilt to arm"),
     _f("COM_SIM_LOSS_T", 2.5, 0.1, 60.0, "s", "Wall time without any IMU sample before the sim link counts as lost"),
     # Gyro filters of the rate loop (autopilot/core/gyro_filter.py), PX4's names
-    _f("FLIP_FF_PREVIEW", 0.012, 0.0, 0.1, "s",
+    _i("ADRC_LAG_EST", 1, 0, 1, "1: estimate the rotor lag in flight (from ESC rpm, else from torque and rate)"),
+    _f("FLIP_FF_PREVIEW", 0.016, 0.0, 0.1, "s",
        "Flip: the acceleration feed-forward is taken this far ahead (the rotors' torque slew)"),
     _f("IMU_GYRO_CUTOFF", 25.0, 0.0, 1000.0, "Hz", "Gyro low-pass cutoff (2nd-order Butterworth); 0 disables"),
     _f("IMU_GYRO_NF0_FRQ", 0.0, 0.0, 1000.0, "Hz", "Gyro static notch centre; 0 disables"),
@@ -143,7 +144,8 @@ ADRC_FIELDS: dict[str, FieldSpec] = {
     "eso_predict_samples": FieldSpec(0.5, 0.0, 5.0, "samples", "ESO order 3: zeta predicted this far ahead"),
     "motor_tau_s": _fs("ADRC_MOTOR_TAU"),
     "motor_delay_steps": FieldSpec(0, 0, 10, "samples", "modelled command delay"),
-    "motor_lead_tau_s": FieldSpec(0.0, 0.0, 1.0, "s", "rotor lag after lead compensation (MOT_LEAD_EN); null: none"),
+    "motor_lead_tau_s": FieldSpec(0.012, 0.0, 1.0, "s", "rotor lag after lead compensation (MOT_LEAD_EN); null: none"),
+    "estimate_lag": _fs("ADRC_LAG_EST"),
 }
 GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     "cutoff_hz": _fs("IMU_GYRO_CUTOFF"),

@@ -1,0 +1,202 @@
+"""An online estimate of the rotor lag from the commanded torque and the measured angular acceleration.
+
+Not in the paper. The observer is fed the torque the rotors are predicted to
+deliver (autopilot/core/motor_model.py); a lag it is not told of reads as a
+disturbance that moves with every torque change, and ADRC then loses to the
+PID (issue 13). Without ESC telemetry and without a configured lag
+(ADRC_MOTOR_TAU 0), the lag is estimated in flight, as Smeur's adaptive INDI
+estimates its control effectiveness from the same two signals.
+
+Multiple models. For each candidate time constant tau_i (0 to 60 ms) the
+allocated roll and pitch torque goes through the gyro's low-pass (so it is
+timed as the filtered gyro is, autopilot/core/gyro_filter.py) and a
+first-order lag: x_i. Over one step the filtered rate moves by
+dt (x_i + zeta) / J; its second difference cancels the slowly moving
+disturbance zeta:
+
+    d(k) = (y(k) - y(k-1)) - (y(k-1) - y(k-2)) = dt / J (x_i(k-1) - x_i(k-2))
+
+Each candidate's squared miss is averaged over ``memory_s`` of flight; the
+best one is used once the torque has moved enough to tell them apart (the
+candidates' predictions spread by more than ``evidence`` times the spread the
+gyro alone gives), and kept until another does clearly better (a margin
+against flapping between neighbours). In hover nothing moves the torque and
+the estimate waits: the first seconds of a flip's ramp decide it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from autopilot.core.frames import Vec3
+
+CANDIDATES_S = (0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06)
+PRIOR_S = 0.02  # with no lag configured, until the evidence decides: a hobby rotor's (instant ones tumble)
+MEMORY_S = 0.3  # the misses' averaging time
+SWITCH_MARGIN = 0.7  # another candidate takes over once its mean miss is below this x the chosen one's
+EVIDENCE = 20.0  # the torque's effect must stand this many times above the best candidate's miss
+
+
+class LagEstimator:
+    """Candidate lags for roll and pitch, scored on the filtered gyro's second differences."""
+
+    __slots__ = ("candidates_s", "_inv_j", "_lp", "_s", "_x", "_xp", "_y1", "_y2", "_score", "_spread", "_alpha",
+                 "_dt_s", "_keep", "choice", "_n", "_tf")
+
+    def __init__(self, inertia_kg_m2: Vec3, prior_s: float = 0.0) -> None:
+        """``prior_s``: the configured lag, flown until the evidence decides (0: none configured, PRIOR_S)."""
+        prior = prior_s if prior_s > 0.0 else PRIOR_S
+        self.candidates_s = tuple(sorted(set(CANDIDATES_S) | {prior}))
+        self._inv_j = (1.0 / inertia_kg_m2[0], 1.0 / inertia_kg_m2[1])
+        self._lp = (1.0, 0.0, 0.0, 0.0, 0.0)
+        self._dt_s = -1.0
+        self._alpha: list[float] = []
+        self._keep = 0.0
+        self.choice = self.candidates_s.index(prior)  # the prior until the evidence decides
+        self.reset()
+
+    @property
+    def lag_s(self) -> float:
+        """The estimated rotor time constant (the prior's until the evidence decides)."""
+        return self.candidates_s[self.choice]
+
+    def reset(self) -> None:
+        n = len(self.candidates_s)
+        self._s = [0.0] * 4  # the torque low-pass, (s1, s2) per axis (roll, pitch)
+        self._tf = (0.0, 0.0)
+        self._x = [0.0] * (2 * n)
+        self._xp = [0.0] * (2 * n)
+        self._y1: tuple[float, float] | None = None
+        self._y2: tuple[float, float] | None = None
+        self._score = [0.0] * n
+        self._spread = 0.0
+        self._n = 0
+
+    def retune(self, dt_s: float, lowpass: tuple[float, float, float, float, float]) -> None:
+        self._lp = lowpass
+        self._alpha = [1.0 if t <= 0.0 else 1.0 - math.exp(-dt_s / t) for t in self.candidates_s]
+        self._keep = math.exp(-dt_s / MEMORY_S)
+        self._dt_s = dt_s
+
+    def push_torque(self, torque_nm: Vec3) -> None:
+        """The torque the allocator fitted for the coming interval (before any modelled lag)."""
+        b0, b1, b2, a1, a2 = self._lp
+        s = self._s
+        x0, x1 = torque_nm[0], torque_nm[1]
+        y0 = b0 * x0 + s[0]
+        s[0] = b1 * x0 - a1 * y0 + s[1]
+        s[1] = b2 * x0 - a2 * y0
+        y1 = b0 * x1 + s[2]
+        s[2] = b1 * x1 - a1 * y1 + s[3]
+        s[3] = b2 * x1 - a2 * y1
+        self._tf = (y0, y1)
+
+    def update(self, rate_f_rad_s: Vec3) -> bool:
+        """One filtered gyro sample, at the end of the interval the last pushed torque acted over. True when the
+        choice changed."""
+        y = (rate_f_rad_s[0], rate_f_rad_s[1])
+        y1, y2 = self._y1, self._y2
+        x, xp = self._x, self._xp
+        changed = False
+        # First the candidates take the torque of the interval this sample ends (pushed last step): then
+        # x - xp is the change from the interval before it to this one, which the second difference sees.
+        tx, ty = self._tf
+        for i, a in enumerate(self._alpha):
+            j = 2 * i
+            xp[j], xp[j + 1] = x[j], x[j + 1]
+            x[j] += a * (tx - x[j])
+            x[j + 1] += a * (ty - x[j + 1])
+        if y1 is not None and y2 is not None:
+            h = self._dt_s
+            ix, iy = self._inv_j
+            dx = (y[0] - y1[0]) - (y1[0] - y2[0])
+            dy = (y[1] - y1[1]) - (y1[1] - y2[1])
+            keep = self._keep
+            lo = hi = 0.0
+            score = self._score
+            for i in range(len(score)):
+                j = 2 * i
+                px = h * ix * (x[j] - xp[j])
+                py = h * iy * (x[j + 1] - xp[j + 1])
+                ex, ey = dx - px, dy - py
+                score[i] = keep * score[i] + (ex * ex + ey * ey)
+                if i == 0:
+                    lo = hi = px * px + py * py
+                else:
+                    p2 = px * px + py * py
+                    lo = p2 if p2 < lo else lo
+                    hi = p2 if p2 > hi else hi
+            self._spread = keep * self._spread + (hi - lo)
+            self._n += 1
+            if self._n > 10 and self._spread > EVIDENCE * min(score):
+                best = min(range(len(score)), key=score.__getitem__)
+                cur = self.choice
+                if best != cur and score[best] < SWITCH_MARGIN * score[cur]:
+                    self.choice = best
+                    changed = True
+        self._y2, self._y1 = y1, y
+        return changed
+
+
+RPM_FIT_MEMORY_S = 0.5  # the rotor-speed fit's averaging time
+RPM_FIT_STEP_MAX = 0.1  # speed-fraction gap between command and rotor above which a step may be torque-limited
+RPM_FIT_CHANGE = 0.05  # the fitted lag replaces the model's once it differs by this fraction
+
+
+class RotorLagFit:
+    """The rotor lag from ESC telemetry: a least-squares fit of the exact first-order step to the reports.
+
+    A rotor told u from speed r (fractions of the top speed) is at r + alpha (s u - r) one step later, alpha =
+    1 - exp(-dt / tau) and s the supply's scale on the top speed (the pack's voltage against nominal). The
+    fit is linear in (a, b) = (alpha s, alpha): dr = a u - b r, pooled over the four rotors with forgetting.
+    Steps whose command is more than RPM_FIT_STEP_MAX from the rotor are left out: the motor's torque may
+    have limited them, which is not lag.
+    """
+
+    __slots__ = ("_cmds", "_prev", "_s", "_keep", "_dt_s", "tau_s")
+
+    def __init__(self, delay_steps: int) -> None:
+        self._cmds: list[tuple[float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0)] * (delay_steps + 1)
+        self._prev: tuple[float, float, float, float] | None = None
+        self._s = [0.0] * 5  # sum u^2, u r, r^2, u dr, r dr
+        self._keep = 0.0
+        self._dt_s = -1.0
+        self.tau_s: float | None = None  # None until the fit is determined
+
+    def push_command(self, cmd: tuple[float, float, float, float]) -> None:
+        """The command sent this step (after the report of this step was used)."""
+        c = self._cmds
+        c.pop(0)
+        c.append(cmd)
+
+    def update(self, report: tuple[float, float, float, float], dt_s: float) -> float | None:
+        """One report (speed fractions, ``delay_steps`` old); the fitted lag, or None while undetermined."""
+        if dt_s != self._dt_s:
+            self._keep = math.exp(-dt_s / RPM_FIT_MEMORY_S)
+            self._dt_s = dt_s
+        prev = self._prev
+        self._prev = report
+        if prev is None:
+            return self.tau_s
+        u4 = self._cmds[0]  # the command that moved the rotors from ``prev`` to ``report``
+        s = self._s
+        k = self._keep
+        suu, sur, srr, sud, srd = s[0] * k, s[1] * k, s[2] * k, s[3] * k, s[4] * k
+        lim = RPM_FIT_STEP_MAX
+        for u, r, n in zip(u4, prev, report):
+            e = u - r
+            if -lim < e < lim and 0.0 < u < 1.0:
+                d = n - r
+                suu += u * u
+                sur += u * r
+                srr += r * r
+                sud += u * d
+                srd += r * d
+        s[0], s[1], s[2], s[3], s[4] = suu, sur, srr, sud, srd
+        # Normal equations of dr = a u - b r: [suu -sur; -sur srr] (a, b) = (sud, -srd).
+        det = suu * srr - sur * sur
+        if det > 1e-6 * (suu * srr + 1e-12):
+            b = (suu * -srd + sur * sud) / det
+            if 0.0 < b < 1.0:
+                self.tau_s = -dt_s / math.log(1.0 - b)
+        return self.tau_s
