@@ -219,10 +219,9 @@ class FlightCore:
             thrust = sp.thrust_n if math.isfinite(sp.thrust_n) else 0.0
         motors = self.motors
         if rotors is not None:
-            motors.observe_rad_s(rotors)
-            if self.motor_config.estimate_lag and self._observer:
-                k = 1.0 / self.motor_config.rotor_speed_max_rad_s
-                tau = self._rpm_fit.update((rotors[0] * k, rotors[1] * k, rotors[2] * k, rotors[3] * k), dt_s)
+            frac = motors.observe_rad_s(rotors)
+            if frac is not None and self.motor_config.estimate_lag and self._observer:
+                tau = self._rpm_fit.update(frac, dt_s)
                 now = motors.cfg.tau_s
                 if tau is not None and abs(tau - now) > RPM_FIT_CHANGE * now:
                     motors.set_config(dataclasses.replace(self.motor_config, tau_s=tau))

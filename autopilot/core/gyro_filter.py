@@ -8,14 +8,17 @@ estimate of the same size as the motors' torque. Per axis, in this order:
 1. a second-order Butterworth low-pass at ``cutoff_hz`` (PX4's
    IMU_GYRO_CUTOFF, ``math::LowPassFilter2p``: bilinear transform, prewarped);
 2. an optional static notch (IMU_GYRO_NF0_FRQ, IMU_GYRO_NF0_BW);
-3. with rotor speeds reported by the ESCs, one notch per rotor per harmonic
+3. with rotor speeds reported by the ESCs, on roll and pitch, one notch per rotor per harmonic
    at h x Omega_i / 2 pi (IMU_GYRO_DNF_HMC harmonics, IMU_GYRO_DNF_BW wide,
    none below IMU_GYRO_DNF_MIN: Betaflight's RPM filter, PX4's
    IMU_GYRO_DNF_EN = 1). Only the centre moves, so each update is one cosine
    per rotor (the harmonics by the Chebyshev recurrence) and no other trig.
    A tone above Nyquist reaches a 500 Hz sampled gyro at its alias, and a
    digital notch's coefficients depend on cos(2 pi f / fs) alone, which is
-   the same for f and its alias: the notch sits where the tone lands.
+   the same for f and its alias: the notch sits where the tone lands. Yaw
+   has the low-pass alone: its rate loop runs at half the roll/pitch
+   bandwidth (autopilot/core/motor_model.py, item 3), so the low-pass's
+   lag costs it less, and the notches are a third of a control step's cost.
 
 The filters delay what the controller sees. ``torque`` passes the rate
 controller's torque through a second copy of the low-pass, so an observer
@@ -75,7 +78,7 @@ class GyroFilter:
     """The chain for one gyro, and the low-pass's twin for the torque (module docstring)."""
 
     __slots__ = ("cfg", "_fs", "_lp", "_g", "_t", "_nf", "_nf_s", "_b0_rpm", "_a2_rpm", "_c_min",
-                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_k_hz", "_pending", "_lp_on", "_nf_on")
+                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_k_hz", "_pending", "_lp_on", "_nf_on", "_skip")
 
     def __init__(self, cfg: GyroFilterConfig) -> None:
         self.cfg = cfg
@@ -85,12 +88,13 @@ class GyroFilter:
         self._fs = 0.0
         self._lp = self._nf = (1.0, 0.0, 0.0, 0.0, 0.0)
         self._lp_on = self._nf_on = False
+        self._skip = True  # the first report moves the notches
         self._b0_rpm = self._a2_rpm = self._c_min = self._k_hz = 0.0
         self._g = [0.0] * 6  # low-pass state, (s1, s2) per axis
         self._t = [0.0] * 6
         self._nf_s = [0.0] * 6
-        self._rpm_s: list[float] = []
-        self._rpm_coef: list[tuple[float, float]] = []
+        self._rpm_s: list[tuple[float, ...]] = []
+        self._rpm_coef: list[tuple[float, bool]] = []
         self.reset()
 
     def reset(self, gyro_rad_s: Vec3 | None = None) -> None:
@@ -100,8 +104,8 @@ class GyroFilter:
         self._t = [0.0] * 6
         self._nf_s = [0.0] * 6
         n = 4 * max(0, self.cfg.rpm_harmonics)
-        self._rpm_s = [0.0] * (12 * n)  # DF1: x[n-1], x[n-2], y[n-1], y[n-2] per axis
-        self._rpm_coef = [(1.0, 0.0)] * n  # (beta, on): a notch that is off passes the sample through
+        self._rpm_s = [(0.0,) * 8] * n  # per notch, DF1: x[n-1], x[n-2], y[n-1], y[n-2], roll and pitch
+        self._rpm_coef = [(0.0, False)] * n  # (a1, on): a notch that is off passes the sample through
 
     def prime(self, gyro_rad_s: Vec3, torque_nm: Vec3) -> None:
         """Start every filter settled at these inputs, as if they had been there for ever."""
@@ -109,11 +113,8 @@ class GyroFilter:
         self._settle(self._t, torque_nm, self._lp)
         if self._nf_on:
             self._settle(self._nf_s, gyro_rad_s, self._nf)
-        s = self._rpm_s
-        for i in range(0, len(s), 12):  # DF1 at rest: every past input and output is the sample
-            s[i] = s[i + 1] = s[i + 2] = s[i + 3] = gyro_rad_s[0]
-            s[i + 4] = s[i + 5] = s[i + 6] = s[i + 7] = gyro_rad_s[1]
-            s[i + 8] = s[i + 9] = s[i + 10] = s[i + 11] = gyro_rad_s[2]
+        x0, x1 = gyro_rad_s[0], gyro_rad_s[1]
+        self._rpm_s = [(x0, x0, x0, x0, x1, x1, x1, x1)] * len(self._rpm_s)
 
     @staticmethod
     def _settle(state: list[float], x: Vec3, coef: tuple[float, float, float, float, float]) -> None:
@@ -153,9 +154,11 @@ class GyroFilter:
         return self._lp
 
     def set_rotor_speeds(self, speed_rad_s: Quad) -> None:
-        """Move the rotor notches to the reported speeds (one cosine per rotor)."""
+        """Move the rotor notches to the reported speeds (one cosine per rotor), every other report: a rotor
+        at its torque limit moves ~2.5 Hz in a 2 ms step, a sixth of the notch's width."""
         hm = self.cfg.rpm_harmonics
-        if hm <= 0:
+        self._skip = not self._skip
+        if hm <= 0 or self._skip:
             return
         coef = self._rpm_coef
         c_min = self._c_min
@@ -165,10 +168,11 @@ class GyroFilter:
             w1, w2, w3, w4 = speed_rad_s
             c1, c2, c3, c4 = cos(w1 * k), cos(w2 * k), cos(w3 * k), cos(w4 * k)
             # (a stopped rotor has cos 1, above cos(2 pi f_min / fs): off like any slow one)
-            coef[0] = (-c1, c1 < c_min)
-            coef[1] = (-c2, c2 < c_min)
-            coef[2] = (-c3, c3 < c_min)
-            coef[3] = (-c4, c4 < c_min)
+            b = -2.0 * self._b0_rpm
+            coef[0] = (b * c1, c1 < c_min)
+            coef[1] = (b * c2, c2 < c_min)
+            coef[2] = (b * c3, c3 < c_min)
+            coef[3] = (b * c4, c4 < c_min)
             return
         j = 0
         for w in speed_rad_s:
@@ -176,7 +180,7 @@ class GyroFilter:
             cp, c = 1.0, c1
             for _ in range(hm):
                 # Off below the least frequency (folded: cos is above cos(2 pi f_min / fs)).
-                coef[j] = (-c, 1.0 if c < c_min else 0.0)
+                coef[j] = (-2.0 * self._b0_rpm * c, c < c_min)
                 j += 1
                 cp, c = c, 2.0 * c1 * c - cp
         return
@@ -218,27 +222,63 @@ class GyroFilter:
         if coef:
             # Direct form I (state: the last two inputs and outputs): a notch that moves every step rings
             # far less in it than in the transposed form II, which carries the old coefficients' products
-            # (Betaflight's RPM filter runs biquadFilterApplyDF1 for the same reason).
+            # (Betaflight's RPM filter runs biquadFilterApplyDF1 for the same reason). One state tuple per
+            # notch, unpacked and packed once: indexing a flat list per value cost twice the arithmetic.
             b0, a2 = self._b0_rpm, self._a2_rpm
-            s = self._rpm_s
-            i = 0
-            for beta, on in coef:
+            st = self._rpm_s
+            if len(coef) == 4:  # the fundamental only (the default), written out: no loop, no indexing
+                c1, c2, c3, c4 = coef
+                s1, s2, s3, s4 = st
+                a1, on = c1
                 if on:
-                    a1 = 2.0 * beta * b0
-                    x0, x1, x2 = y0, y1, y2
-                    y0 = b0 * (x0 + s[i + 1]) + a1 * (s[i] - s[i + 2]) - a2 * s[i + 3]
-                    s[i + 1], s[i], s[i + 3], s[i + 2] = s[i], x0, s[i + 2], y0
-                    y1 = b0 * (x1 + s[i + 5]) + a1 * (s[i + 4] - s[i + 6]) - a2 * s[i + 7]
-                    s[i + 5], s[i + 4], s[i + 7], s[i + 6] = s[i + 4], x1, s[i + 6], y1
-                    y2 = b0 * (x2 + s[i + 9]) + a1 * (s[i + 8] - s[i + 10]) - a2 * s[i + 11]
-                    s[i + 9], s[i + 8], s[i + 11], s[i + 10] = s[i + 8], x2, s[i + 10], y2
+                    p0, q0, r0, t0, p1, q1, r1, t1 = s1
+                    z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
+                    z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
+                    s1 = (y0, p0, z0, r0, y1, p1, z1, r1)
+                    y0, y1 = z0, z1
+                else:
+                    s1 = (y0, y0, y0, y0, y1, y1, y1, y1)
+                a1, on = c2
+                if on:
+                    p0, q0, r0, t0, p1, q1, r1, t1 = s2
+                    z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
+                    z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
+                    s2 = (y0, p0, z0, r0, y1, p1, z1, r1)
+                    y0, y1 = z0, z1
+                else:
+                    s2 = (y0, y0, y0, y0, y1, y1, y1, y1)
+                a1, on = c3
+                if on:
+                    p0, q0, r0, t0, p1, q1, r1, t1 = s3
+                    z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
+                    z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
+                    s3 = (y0, p0, z0, r0, y1, p1, z1, r1)
+                    y0, y1 = z0, z1
+                else:
+                    s3 = (y0, y0, y0, y0, y1, y1, y1, y1)
+                a1, on = c4
+                if on:
+                    p0, q0, r0, t0, p1, q1, r1, t1 = s4
+                    z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
+                    z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
+                    s4 = (y0, p0, z0, r0, y1, p1, z1, r1)
+                    y0, y1 = z0, z1
+                else:
+                    s4 = (y0, y0, y0, y0, y1, y1, y1, y1)
+                self._rpm_s = [s1, s2, s3, s4]
+                return (y0, y1, y2)
+            for j in range(len(coef)):
+                a1, on = coef[j]  # a1 = b1 = 2 beta b0 = -2 cos(2 pi f / fs) b0
+                if on:
+                    p0, q0, r0, t0, p1, q1, r1, t1 = st[j]  # x[n-1], x[n-2], y[n-1], y[n-2]
+                    z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
+                    z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
+                    st[j] = (y0, p0, z0, r0, y1, p1, z1, r1)
+                    y0, y1 = z0, z1
                 else:
                     # Off, it passes the sample and its state follows it, so turning it on again later starts
                     # from the signal of then, not from the one it was left with.
-                    s[i + 1], s[i], s[i + 3], s[i + 2] = s[i], y0, s[i + 2], y0
-                    s[i + 5], s[i + 4], s[i + 7], s[i + 6] = s[i + 4], y1, s[i + 6], y1
-                    s[i + 9], s[i + 8], s[i + 11], s[i + 10] = s[i + 8], y2, s[i + 10], y2
-                i += 12
+                    st[j] = (y0, y0, y0, y0, y1, y1, y1, y1)
         return (y0, y1, y2)
 
     def torque(self, torque_nm: Vec3) -> Vec3:

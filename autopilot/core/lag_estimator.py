@@ -141,6 +141,8 @@ class LagEstimator:
 RPM_FIT_MEMORY_S = 0.5  # the rotor-speed fit's averaging time
 RPM_FIT_STEP_MAX = 0.1  # speed-fraction gap between command and rotor above which a step may be torque-limited
 RPM_FIT_CHANGE = 0.05  # the fitted lag replaces the model's once it differs by this fraction
+RPM_FIT_EVERY = 8  # one step in this many enters the fit: a lag moves over seconds, and the fit costs
+# as much as a quarter of a control step
 
 
 class RotorLagFit:
@@ -153,7 +155,7 @@ class RotorLagFit:
     have limited them, which is not lag.
     """
 
-    __slots__ = ("_cmds", "_prev", "_s", "_keep", "_dt_s", "tau_s")
+    __slots__ = ("_cmds", "_prev", "_s", "_keep", "_dt_s", "tau_s", "_k")
 
     def __init__(self, delay_steps: int) -> None:
         self._cmds: list[tuple[float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0)] * (delay_steps + 1)
@@ -162,6 +164,7 @@ class RotorLagFit:
         self._keep = 0.0
         self._dt_s = -1.0
         self.tau_s: float | None = None  # None until the fit is determined
+        self._k = 0
 
     def push_command(self, cmd: tuple[float, float, float, float]) -> None:
         """The command sent this step (after the report of this step was used)."""
@@ -171,13 +174,15 @@ class RotorLagFit:
 
     def update(self, report: tuple[float, float, float, float], dt_s: float) -> float | None:
         """One report (speed fractions, ``delay_steps`` old); the fitted lag, or None while undetermined."""
-        if dt_s != self._dt_s:
-            self._keep = math.exp(-dt_s / RPM_FIT_MEMORY_S)
-            self._dt_s = dt_s
         prev = self._prev
         self._prev = report
-        if prev is None:
+        self._k += 1
+        if prev is None or self._k < RPM_FIT_EVERY:
             return self.tau_s
+        self._k = 0
+        if dt_s != self._dt_s:
+            self._keep = math.exp(-dt_s * RPM_FIT_EVERY / RPM_FIT_MEMORY_S)
+            self._dt_s = dt_s
         u4 = self._cmds[0]  # the command that moved the rotors from ``prev`` to ``report``
         s = self._s
         k = self._keep

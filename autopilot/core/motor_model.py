@@ -179,13 +179,22 @@ class MotorModel:
         lo_t, hi_t = m - self._down - d, m + self._up - d
         return (lo if lo > lo_t else lo_t), (hi if hi < hi_t else hi_t)
 
-    def observe_rad_s(self, speed_rad_s: Quad) -> None:
-        """``observe`` in rad/s; a report that is not four finite speeds is ignored."""
+    def observe_rad_s(self, speed_rad_s: Quad) -> Quad | None:
+        """``observe`` in rad/s; returns the speed fractions it took (None: a report that is not four finite
+        speeds, ignored). The usual one-sample-old report is handled here, written out (every step)."""
         r1, r2, r3, r4 = speed_rad_s
         if not math.isfinite(r1 + r2 + r3 + r4):
-            return
+            return None
         k = 1.0 / self.cfg.rotor_speed_max_rad_s
-        self.observe((r1 * k, r2 * k, r3 * k, r4 * k))
+        r1, r2, r3, r4 = frac = (r1 * k, r2 * k, r3 * k, r4 * k)
+        h = self._history
+        if len(h) == 1:
+            o1, o2, o3, o4 = h[0]
+            s1, s2, s3, s4 = self._speed
+            self._speed = (s1 + (r1 - o1), s2 + (r2 - o2), s3 + (r3 - o3), s4 + (r4 - o4))
+        else:
+            self.observe(frac)
+        return frac
 
     def observe(self, speed_frac: Quad) -> None:
         """Rotor speeds as the ESCs report them, ``rpm_delay_steps`` samples old (item 5): the model's speeds
@@ -204,17 +213,6 @@ class MotorModel:
                 self._history = deque((p1 + d1, p2 + d2, p3 + d3, p4 + d4) for p1, p2, p3, p4 in h)
         else:
             self._speed = speed_frac
-
-    def _limit(self, m: float, n: float, u: float, a: float) -> tuple[float, float]:
-        """(speed at the step's end, command) for one rotor, within the torque limit's reach."""
-        d = self._drag * m * m
-        hi = m + self._up - d
-        if n > hi:
-            return hi, m + (hi - m) / a
-        lo = m - self._down - d
-        if n < lo:
-            return lo, m + (lo - m) / a
-        return n, u
 
     def yaw_share_alpha(self, dt_s: float) -> float:
         """Per-step factor of the low-pass the allocator's yaw share goes through (1 = none).
@@ -252,10 +250,36 @@ class MotorModel:
         if self._limited:
             # Never ask for more than the motor's torque gives: a command past the limit moves the rotor
             # no faster, and only the lag's own command keeps the model and the rotor together.
-            n1, u1 = self._limit(m1, n1, u1, a)
-            n2, u2 = self._limit(m2, n2, u2, a)
-            n3, u3 = self._limit(m3, n3, u3, a)
-            n4, u4 = self._limit(m4, n4, u4, a)
+            # (Per rotor, written out: four method calls cost more than the arithmetic.)
+            up, dn, dr = self._up, self._down, self._drag
+            d = dr * m1 * m1
+            if n1 > m1 + up - d:
+                n1 = m1 + up - d
+                u1 = m1 + (n1 - m1) / a
+            elif n1 < m1 - dn - d:
+                n1 = m1 - dn - d
+                u1 = m1 + (n1 - m1) / a
+            d = dr * m2 * m2
+            if n2 > m2 + up - d:
+                n2 = m2 + up - d
+                u2 = m2 + (n2 - m2) / a
+            elif n2 < m2 - dn - d:
+                n2 = m2 - dn - d
+                u2 = m2 + (n2 - m2) / a
+            d = dr * m3 * m3
+            if n3 > m3 + up - d:
+                n3 = m3 + up - d
+                u3 = m3 + (n3 - m3) / a
+            elif n3 < m3 - dn - d:
+                n3 = m3 - dn - d
+                u3 = m3 + (n3 - m3) / a
+            d = dr * m4 * m4
+            if n4 > m4 + up - d:
+                n4 = m4 + up - d
+                u4 = m4 + (n4 - m4) / a
+            elif n4 < m4 - dn - d:
+                n4 = m4 - dn - d
+                u4 = m4 + (n4 - m4) / a
         h = self._history
         if h:
             h.append((m1, m2, m3, m4))
