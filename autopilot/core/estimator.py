@@ -7,6 +7,33 @@ specific force points along -gravity, which is false in a flip (thrust cut
 to 0.2 g and rotating) or in a hard manoeuvre, so it is gated off when |a|
 is far from g or the body rate is high, and faded in again after.
 
+Vibration: the rotors shake the accelerometer at their frequency and the blade
+pass (tens of m/s^2 at 90-200 Hz, aliased at 500 Hz). The tilt correction and
+the |a| trust gate read the accelerometer through a second-order Butterworth
+low-pass (``accel_cutoff_hz``, bilinear, its double zero at Nyquist): 10 Hz
+keeps 1 % of a 90 Hz tone and 0.1 % of one at 180-200 Hz, for the cost of two
+first-order sections (cascaded first-order sections at the same cutoff keep 1.4 %
+and 0.5 %). The vertical channel integrates the raw accelerometer: vibration
+averages out in the integral, and a filter's lag would change altitude hold.
+
+Alignment on the ground (``motors_off``: the daemon disarmed, so the
+accelerometer sees gravity alone):
+
+- for the first ``align_window_s`` the tilt is the running mean of the
+  accelerometer (yaw integrated from the gyro), recomputed each sample; at the
+  end the low-pass is started at the mean, so it has no transient to settle.
+  A window that sees a sample with the motors on ends there (an airborne start
+  without ``reset_attitude``: the single-sample tilt, as before);
+- then the correction runs at ``rest_gain_1_s`` (no fade-in) instead of
+  ``accel_gain_1_s``;
+- ``tilt_aligned`` turns true once the filtered accel has agreed with the
+  estimate's "up" within ``align_tol_rad`` for ``align_hold_s`` (PX4's tilt
+  alignment; arming waits for it). With the motors off it is re-checked every
+  sample, so a vehicle moved or knocked on the ground must settle again; with
+  the motors on it is left as it was (in flight the accel is not gravity).
+  ``reset_attitude`` (an airborne start: a vehicle that aligned on the ground
+  and flew since) marks it aligned.
+
 Vertical: z (NED, m, positive down) and vz from the accelerometer rotated to
 NED, corrected by barometric altitude with a second-order complementary
 filter; used for altitude hold and the flip's recovery.
@@ -17,7 +44,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.core.frames import QUAT_IDENTITY, Quat, Vec3, norm, q_integrate
+from autopilot.core.frames import QUAT_IDENTITY, Quat, Vec3, q_from_euler, q_integrate, q_to_euler
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,14 +53,31 @@ class EstimatorGains:
     accel_fade_in_s: float  # correction ramps up over this long once trusted again
     accel_trust_band_g: float  # | |a|/g - 1 | below this: accel trusted
     rate_gate_rad_s: float  # above this |w|: accel ignored
+    accel_cutoff_hz: float  # the tilt correction's accel low-pass (PX4 IMU_ACCEL_CUTOFF); 0: off
+    align_window_s: float  # initial tilt from the mean accel over this long at rest
+    rest_gain_1_s: float  # tilt correction bandwidth with the motors off, no fade-in
+    align_tol_rad: float  # aligned: filtered accel within this of the estimate's up ...
+    align_hold_s: float  # ... for this long
     baro_pos_gain_1_s: float  # complementary filter: position
     baro_vel_gain_1_s2: float  # complementary filter: velocity
     gravity_m_s2: float
 
 
+def lowpass_coefficients(cutoff_hz: float, dt_s: float) -> tuple[float, float, float]:
+    """(b0, a1, a2) of the second-order Butterworth low-pass (bilinear, prewarped; b1 = 2 b0, b2 = b0).
+    A cutoff of 0 or at or above 0.45 of the sample rate is no filter: (1, 0, 0)."""
+    if not cutoff_hz > 0.0 or not dt_s > 0.0 or cutoff_hz * dt_s >= 0.45:
+        return 1.0, 0.0, 0.0
+    k = math.tan(math.pi * cutoff_hz * dt_s)
+    r2k = math.sqrt(2.0) * k
+    n = 1.0 / (1.0 + r2k + k * k)
+    return k * k * n, 2.0 * (k * k - 1.0) * n, (1.0 - r2k + k * k) * n
+
+
 class Estimator:
     __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
-                 "_trusted_s", "_last_baro_m")
+                 "_trusted_s", "_last_baro_m", "_aligning", "_align_s", "_align_n", "_align_sum", "_filt_dt",
+                 "_b0", "_a1", "_a2", "_filt", "tilt_aligned", "_agree_s", "_align_tol_sin2", "_err", "_err_alpha")
 
     def __init__(self, gains: EstimatorGains) -> None:
         self.gains = gains
@@ -46,14 +90,32 @@ class Estimator:
         self.accel_trusted = False
         self._trusted_s = 0.0
         self._last_baro_m: float | None = None
+        self._aligning = False  # in the alignment window: tilt from the running mean
+        self._align_s = 0.0
+        self._align_n = 0
+        self._align_sum = (0.0, 0.0, 0.0)
+        self._filt_dt = -1.0  # the coefficients' dt: recomputed only when dt changes
+        self._b0, self._a1, self._a2 = 1.0, 0.0, 0.0
+        # Low-pass state (transposed direct form II), x y z then the second delays; None: start at the next sample.
+        self._filt: tuple[float, float, float, float, float, float] | None = None
+        self.tilt_aligned = False  # the arming check: PX4's tilt alignment
+        self._agree_s = 0.0
+        self._err: Vec3 | None = None  # m x p smoothed over align_hold_s (the check's, at rest only)
+        self._err_alpha = 1.0
+        s_tol = math.sin(min(gains.align_tol_rad, 0.5 * math.pi))
+        self._align_tol_sin2 = s_tol * s_tol
 
     @property
     def last_gyro_rad_s(self) -> Vec3:
         return self._prev_gyro if self._prev_gyro is not None else (0.0, 0.0, 0.0)
 
     def reset_attitude(self, q: Quat) -> None:
+        """Attitude known (an airborne start): no alignment window, and aligned."""
         self.q = q
         self._initialised = True
+        self._aligning = False
+        self.tilt_aligned = True
+        self._agree_s = self.gains.align_hold_s
 
     def reset_vertical_to_baro(self) -> bool:
         """Restart the vertical channel at the last barometric altitude, at rest (arming on the
@@ -68,58 +130,130 @@ class Estimator:
         self.vz_m_s = vz_m_s
         self._z_initialised = True
 
-    def _tilt_from_accel(self, accel: Vec3) -> Quat:
-        # Level attitude whose body z matches -accel (yaw left at 0).
+    def _tilt_from_accel(self, accel: Vec3, yaw_rad: float) -> Quat:
+        # The attitude with this yaw whose body z matches -accel.
         ax, ay, az = accel
         roll = math.atan2(-ay, -az)
         pitch = math.atan2(ax, math.sqrt(ay * ay + az * az))
-        cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-        cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-        return (cr * cp, sr * cp, cr * sp, -sr * sp)
+        return q_from_euler(roll, pitch, yaw_rad)
 
-    def update(self, gyro_rad_s: Vec3, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float) -> None:
-        """One sample in; the estimate is then ``q``, ``z_m``, ``vz_m_s``, ``accel_trusted`` (no
-        snapshot object: one per step cost more than the vertical channel)."""
+    def _set_filter(self, dt_s: float) -> None:
+        self._filt_dt = dt_s
+        self._b0, self._a1, self._a2 = lowpass_coefficients(self.gains.accel_cutoff_hz, dt_s)
+        hold = self.gains.align_hold_s
+        self._err_alpha = dt_s / (hold + dt_s) if hold > 0.0 else 1.0
+
+    def _start_filter(self, a: Vec3) -> None:
+        """The low-pass at rest at ``a``: its output is ``a`` from the first sample on."""
+        b0, a2 = self._b0, self._a2
+        ax, ay, az = a
+        c1, c2 = 1.0 - b0, b0 - a2
+        self._filt = (c1 * ax, c1 * ay, c1 * az, c2 * ax, c2 * ay, c2 * az)
+
+    def _align_step(self, accel: Vec3, motors_off: bool, dt_s: float) -> None:
+        """One sample of the alignment window (before the gyro integration): the tilt from the running mean."""
         g = self.gains
+        sx, sy, sz = self._align_sum
+        ax, ay, az = accel
+        sx, sy, sz = sx + ax, sy + ay, sz + az
+        self._align_sum = (sx, sy, sz)
+        n = self._align_n = self._align_n + 1
+        self._align_s += dt_s
+        inv = 1.0 / n
+        mean = (sx * inv, sy * inv, sz * inv)
+        if math.sqrt(mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2]) > 0.5 * g.gravity_m_s2:
+            self.q = self._tilt_from_accel(mean, q_to_euler(self.q)[2])  # (in free fall: the gyro alone)
+        if not motors_off or self._align_s >= g.align_window_s - 1e-9:
+            self._aligning = False
+            self._start_filter(mean)
+
+    def update(self, gyro_rad_s: Vec3, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float,
+               motors_off: bool = False) -> None:
+        """One sample in; the estimate is then ``q``, ``z_m``, ``vz_m_s``, ``accel_trusted``, ``tilt_aligned``
+        (no snapshot object: one per step cost more than the vertical channel). ``motors_off``: the
+        vehicle is on the ground with its rotors stopped (disarmed), so the accelerometer sees gravity alone."""
+        g = self.gains
+        if dt_s != self._filt_dt:
+            self._set_filter(dt_s)
         if not self._initialised:
-            # First sample: tilt from gravity, so a vehicle started tilted knows it.
-            if norm(accel_m_s2) > 0.5 * g.gravity_m_s2:
-                self.q = self._tilt_from_accel(accel_m_s2)
             self._initialised = True
+            self._aligning = True
+            self._align_s, self._align_n, self._align_sum = 0.0, 0, (0.0, 0.0, 0.0)
         gx, gy, gz = gyro_rad_s
         ox, oy, oz = self._prev_gyro if self._prev_gyro is not None else gyro_rad_s
         self._prev_gyro = gyro_rad_s
         wx, wy, wz = 0.5 * (ox + gx), 0.5 * (oy + gy), 0.5 * (oz + gz)
         ax, ay, az = accel_m_s2
-        a_norm = math.sqrt(ax * ax + ay * ay + az * az)
+        if self._aligning:
+            self._align_step(accel_m_s2, motors_off, dt_s)
+        f = self._filt
+        if f is None:  # after reset_attitude: the low-pass starts at this sample
+            self._start_filter(accel_m_s2)
+            f = self._filt
+            assert f is not None
+        # The low-pass, per axis (Butterworth lowpass in transposed direct form II; u = b0 x):
+        # y = u + s1, s1 <- 2u - a1 y + s2, s2 <- u - a2 y.
+        b0, a1, a2 = self._b0, self._a1, self._a2
+        s1x, s1y, s1z, s2x, s2y, s2z = f
+        ux, uy, uz = b0 * ax, b0 * ay, b0 * az
+        fx, fy, fz = ux + s1x, uy + s1y, uz + s1z
+        self._filt = (ux + ux - a1 * fx + s2x, uy + uy - a1 * fy + s2y, uz + uz - a1 * fz + s2z,
+                      ux - a2 * fx, uy - a2 * fy, uz - a2 * fz)
+        f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         gate = g.rate_gate_rad_s
         band = g.accel_trust_band_g
-        dev = a_norm / g.gravity_m_s2 - 1.0
+        dev = f_norm / g.gravity_m_s2 - 1.0
         trusted = -band < dev and dev < band and gx * gx + gy * gy + gz * gz < gate * gate
         self.accel_trusted = trusted
         # A thrust-only accelerometer cannot tell tilt from horizontal
         # acceleration; after a maneuver, the fade-in keeps the correction from
         # dragging a still-tilted estimate to level before the vehicle is.
-        if trusted:
+        if trusted and not self._aligning:
             self._trusted_s += dt_s
-            if a_norm > 0.0:
-                # Measured up vs the up the current estimate predicts, both in body (Mahony).
-                # The specific force at rest points up (away from gravity): it is the measured "up".
-                inv = 1.0 / a_norm
-                mx, my, mz = ax * inv, ay * inv, az * inv
-                # Predicted up in body: -R(q)^T e3, the negated third row of R (eq 3).
-                qw, qx, qy, qz = self.q
-                px = -2.0 * (qx * qz - qw * qy)
-                py = -2.0 * (qy * qz + qw * qx)
-                pz = -(1.0 - 2.0 * (qx * qx + qy * qy))
+            # Measured up vs the up the current estimate predicts, both in body (Mahony).
+            # The specific force at rest points up (away from gravity): it is the measured "up".
+            inv = 1.0 / f_norm
+            mx, my, mz = fx * inv, fy * inv, fz * inv
+            # Predicted up in body: -R(q)^T e3, the negated third row of R (eq 3).
+            qw, qx, qy, qz = self.q
+            px = -2.0 * (qx * qz - qw * qy)
+            py = -2.0 * (qy * qz + qw * qx)
+            pz = -(1.0 - 2.0 * (qx * qx + qy * qy))
+            ex, ey, ez = my * pz - mz * py, mz * px - mx * pz, mx * py - my * px
+            if motors_off:
+                # On the ground, rotors stopped: gravity alone, so correct fast, and check the agreement:
+                # |m x p| = sin of the angle between them (m . p > 0: the near one), m x p averaged over
+                # the hold time first, so what is left of a vibration's ripple averages out.
+                k = g.rest_gain_1_s
+                e = self._err
+                if e is None:
+                    cx, cy, cz = ex, ey, ez
+                else:
+                    al = self._err_alpha
+                    cx, cy, cz = e[0] + al * (ex - e[0]), e[1] + al * (ey - e[1]), e[2] + al * (ez - e[2])
+                self._err = (cx, cy, cz)
+                if cx * cx + cy * cy + cz * cz < self._align_tol_sin2 and mx * px + my * py + mz * pz > 0.0:
+                    self._agree_s += dt_s
+                    if self._agree_s >= g.align_hold_s - 1e-9:
+                        self.tilt_aligned = True
+                else:
+                    self._agree_s = 0.0
+                    self.tilt_aligned = False
+            else:
                 fade = g.accel_fade_in_s
                 ramp = self._trusted_s / fade if fade > 0.0 else 1.0
                 k = g.accel_gain_1_s * (ramp if ramp < 1.0 else 1.0)
-                wx, wy, wz = wx + k * (my * pz - mz * py), wy + k * (mz * px - mx * pz), wz + k * (mx * py - my * px)
+            wx, wy, wz = wx + k * ex, wy + k * ey, wz + k * ez
         else:
-            self._trusted_s = 0.0
+            if not trusted:
+                self._trusted_s = 0.0
+            if motors_off:  # at rest but the accel untrusted (moved, knocked) or still in the window
+                self._agree_s = 0.0
+                self._err = None
+                self.tilt_aligned = False
         q = self.q = q_integrate(self.q, (wx, wy, wz), dt_s)
-        # Vertical channel, NED: the z row of R(q) a (q_rotate's arithmetic, z only) plus gravity.
+        # Vertical channel, NED: the z row of R(q) a (q_rotate's arithmetic, z only) plus gravity; the raw
+        # accelerometer, which the integral averages.
         w, x, y, z = q
         az_ned = (az + w * (2.0 * (x * ay - y * ax))
                   + (x * (2.0 * (z * ax - x * az)) - y * (2.0 * (y * az - z * ay)))) + g.gravity_m_s2

@@ -162,6 +162,15 @@ ESTIMATOR_FIELDS: dict[str, FieldSpec] = {
     "accel_fade_in_s": FieldSpec(1.0, 0.0, 10.0, "s", "correction ramps up over this long once trusted again"),
     "accel_trust_band_g": FieldSpec(0.1, 0.0, 1.0, "g", "accel trusted while | |a|/g - 1 | is below this"),
     "rate_gate_rad_s": FieldSpec(1.0, 0.0, 50.0, "rad/s", "accel ignored above this |w|"),
+    "accel_cutoff_hz": FieldSpec(10.0, 0.0, 1000.0, "Hz",
+                                 "tilt correction's accel low-pass, 2nd-order Butterworth (PX4 IMU_ACCEL_CUTOFF); "
+                                 "0: off"),
+    "align_window_s": FieldSpec(0.2, 0.0, 10.0, "s", "initial tilt: mean accel over this long at rest"),
+    "rest_gain_1_s": FieldSpec(10.0, 0.0, 100.0, "1/s", "tilt correction bandwidth with the motors off (fast "
+                               "alignment on the ground), no fade-in"),
+    "align_tol_rad": FieldSpec(math.radians(1.0), 0.0, 1.0, "rad", "aligned: filtered accel within this of "
+                               "the estimate's up ..."),
+    "align_hold_s": FieldSpec(0.1, 0.0, 10.0, "s", "... for this long, motors off"),
     "baro_pos_gain_1_s": FieldSpec(4.0, 0.0, 100.0, "1/s", "vertical complementary filter: position gain"),
     "baro_vel_gain_1_s2": FieldSpec(4.0, 0.0, 100.0, "1/s^2", "vertical complementary filter: velocity gain"),
     "gravity_m_s2": FieldSpec(9.81, 0.0, 30.0, "m/s^2", "gravity; the vehicle's"),
