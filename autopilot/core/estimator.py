@@ -116,6 +116,7 @@ class Estimator:
         self._aligning = False
         self.tilt_aligned = True
         self._agree_s = self.gains.align_hold_s
+        self._err = None  # the error history was the old q's
 
     def reset_vertical_to_baro(self) -> bool:
         """Restart the vertical channel at the last barometric altitude, at rest (arming on the
