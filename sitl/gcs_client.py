@@ -57,7 +57,8 @@ class Gcs:
         self.conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
     def wait_vehicle(self, ready: bool = True) -> Any:
-        """The autopilot's heartbeat; with ``ready``, one that says IMU data flows (not BOOT)."""
+        """The autopilot's heartbeat; with ``ready``, one that says IMU data flows and the tilt estimate has
+        aligned on it (not BOOT: ready to arm)."""
         hb = self.recv("HEARTBEAT", cond=lambda m: m.get_srcComponent() == 1 and (
             not ready or m.system_status != mavutil.mavlink.MAV_STATE_BOOT))
         self.heartbeat()

@@ -108,6 +108,10 @@ def snapshot(mode: str) -> Flying:
     """A vehicle hovering at 3 m in LOITER, or in OFFBOARD / ACRO with its stream flowing."""
     v = Flying()
     v.step(50)
+    for _ in range(500):  # as a ground station waits for "ready to arm": the tilt estimate aligns first
+        if not v.cmd.arming_refusal(v.clock.t):
+            break
+        v.step()
     assert v.cmd.arm(v.clock.t).ok
     assert v.cmd.takeoff(3.0).ok
     for _ in range(4000):

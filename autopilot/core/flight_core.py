@@ -140,7 +140,7 @@ class FlightCore:
                               est.vz_m_s, self.reference.q_d, self.reference.rate_d_rad_s,
                               self.controller.zeta_hat_nm, False)
         est = self.estimator
-        est.update(g, a, imu.baro_alt_m, dt_s)
+        est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on)
         ref = self.reference
         if sp.ref is _RATE:  # members, so identity: an IntEnum == is a generic compare
             ref.rate_step(sp.rate_rad_s, sp.rate_dot_rad_s2, dt_s)

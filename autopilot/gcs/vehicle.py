@@ -128,7 +128,15 @@ class Vehicle:
             result = enum_name("MAV_RESULT", ack.result)
             raise Refused(f"{label} refused: {result}" + (f": {reason}" if reason else ""))
 
+    @property
+    def ready(self) -> bool:
+        """The heartbeat says STANDBY or later: IMU data flows and the tilt estimate has aligned (not BOOT)."""
+        hb = self._latest("HEARTBEAT")
+        return hb is not None and hb.system_status != M.MAV_STATE_BOOT
+
     async def arm(self, force: bool = False) -> None:
+        if not force:  # as MAVSDK's health.is_armable: a vehicle still booting would refuse
+            await self.wait_state(lambda v: v.ready, "the heartbeat to show the vehicle ready (not BOOT)")
         await self.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1, FORCE_MAGIC if force else 0, what="arm")
         await self.wait_state(lambda v: v.armed, "the heartbeat to show armed")
 

@@ -97,10 +97,12 @@ class TelemetryBuilder:
         if c.mode.name in ("STABILIZED", "ALTCTL", "ACRO"):
             base |= M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
         base |= M.MAV_MODE_FLAG_STABILIZE_ENABLED
-        # BOOT until IMU samples flow (ready to arm = STANDBY), as PX4 reports readiness.
+        # BOOT until IMU samples flow and the tilt estimate has aligned on them (ready to arm = STANDBY), as
+        # PX4 stays in its init state until the estimator is ready: a GCS that waits for STANDBY can arm.
         status = (M.MAV_STATE_CRITICAL if c.failsafe and c.armed else
                   M.MAV_STATE_ACTIVE if c.armed else
-                  M.MAV_STATE_STANDBY if c.sensor_time_s is not None else M.MAV_STATE_BOOT)
+                  M.MAV_STATE_STANDBY if c.sensor_time_s is not None and c.core.estimator.tilt_aligned
+                  else M.MAV_STATE_BOOT)
         return M.MAVLink_heartbeat_message(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, base, c.mode.custom_mode,
                                            status, 3)
 
