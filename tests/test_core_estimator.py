@@ -312,3 +312,19 @@ def test_arming_is_refused_with_a_reason_until_the_tilt_estimate_is_aligned():
     assert arming_refusal(cfg, True, QUAT_IDENTITY, "", False, False) == "Arming denied: attitude estimate not aligned"
     assert arming_refusal(cfg, True, QUAT_IDENTITY, "", False, True) == ""
     assert arming_refusal(cfg, False, QUAT_IDENTITY, "", False, False) == "Arming denied: no fresh IMU data"
+
+
+def test_lost_samples_do_not_keep_a_vehicle_at_rest_from_aligning():
+    # A lossy link: one step in ten is 4 ms (a lost sample), so dt and the low-pass's coefficients keep
+    # changing. A filter at rest stays at rest through them (direct form I), so the check passes as on a clean
+    # link: after the window and the hold, in simulated time.
+    rng = random.Random(1)
+    est = Estimator(GAINS)
+    t = 0.0
+    while not est.tilt_aligned:
+        dt = 2 * DT_S if rng.random() < 0.1 else DT_S
+        t += dt
+        est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, None, dt, True)
+        assert t < 0.5
+    assert t == pytest.approx(GAINS.align_window_s + GAINS.align_hold_s, abs=2 * DT_S)
+    assert tilt_rad(est.q) < ANGLE_TOL_RAD

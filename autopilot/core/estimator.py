@@ -77,7 +77,8 @@ def lowpass_coefficients(cutoff_hz: float, dt_s: float) -> tuple[float, float, f
 class Estimator:
     __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
                  "_trusted_s", "_last_baro_m", "_aligning", "_align_s", "_align_n", "_align_sum", "_filt_dt",
-                 "_b0", "_a1", "_a2", "_filt", "tilt_aligned", "_agree_s", "_align_tol_sin2", "_err", "_err_alpha")
+                 "_b0", "_a1", "_a2", "_coefs", "_filt", "tilt_aligned", "_agree_s", "_align_tol_sin2", "_err",
+                 "_err_alpha")
 
     def __init__(self, gains: EstimatorGains) -> None:
         self.gains = gains
@@ -96,8 +97,11 @@ class Estimator:
         self._align_sum = (0.0, 0.0, 0.0)
         self._filt_dt = -1.0  # the coefficients' dt: recomputed only when dt changes
         self._b0, self._a1, self._a2 = 1.0, 0.0, 0.0
-        # Low-pass state (transposed direct form II), x y z then the second delays; None: start at the next sample.
-        self._filt: tuple[float, float, float, float, float, float] | None = None
+        self._coefs: dict[float, tuple[float, float, float]] = {}  # per dt seen: a lossy link alternates a few
+        # Low-pass state (direct form I): per axis the last two inputs and outputs, x y z; None: start at the
+        # next sample. Direct form I keeps signals, not a mix of them and the coefficients, so a new dt (a lost
+        # sample) leaves a filter at rest where it is: the transposed form's state jumps by (b0' - b0) x.
+        self._filt: tuple[float, ...] | None = None
         self.tilt_aligned = False  # the arming check: PX4's tilt alignment
         self._agree_s = 0.0
         self._err: Vec3 | None = None  # m x p smoothed over align_hold_s (the check's, at rest only)
@@ -140,16 +144,19 @@ class Estimator:
 
     def _set_filter(self, dt_s: float) -> None:
         self._filt_dt = dt_s
-        self._b0, self._a1, self._a2 = lowpass_coefficients(self.gains.accel_cutoff_hz, dt_s)
+        c = self._coefs.get(dt_s)
+        if c is None:
+            if len(self._coefs) >= 16:  # a jittering dt: keep the table small
+                self._coefs.clear()
+            c = self._coefs[dt_s] = lowpass_coefficients(self.gains.accel_cutoff_hz, dt_s)
+        self._b0, self._a1, self._a2 = c
         hold = self.gains.align_hold_s
         self._err_alpha = dt_s / (hold + dt_s) if hold > 0.0 else 1.0
 
     def _start_filter(self, a: Vec3) -> None:
         """The low-pass at rest at ``a``: its output is ``a`` from the first sample on."""
-        b0, a2 = self._b0, self._a2
         ax, ay, az = a
-        c1, c2 = 1.0 - b0, b0 - a2
-        self._filt = (c1 * ax, c1 * ay, c1 * az, c2 * ax, c2 * ay, c2 * az)
+        self._filt = (ax, ax, ax, ax, ay, ay, ay, ay, az, az, az, az)
 
     def _align_step(self, accel: Vec3, motors_off: bool, dt_s: float) -> None:
         """One sample of the alignment window (before the gyro integration): the tilt from the running mean."""
@@ -192,14 +199,13 @@ class Estimator:
             self._start_filter(accel_m_s2)
             f = self._filt
             assert f is not None
-        # The low-pass, per axis (Butterworth lowpass in transposed direct form II; u = b0 x):
-        # y = u + s1, s1 <- 2u - a1 y + s2, s2 <- u - a2 y.
+        # The low-pass, per axis (direct form I): y = b0 (x + 2 x1 + x2) - a1 y1 - a2 y2.
         b0, a1, a2 = self._b0, self._a1, self._a2
-        s1x, s1y, s1z, s2x, s2y, s2z = f
-        ux, uy, uz = b0 * ax, b0 * ay, b0 * az
-        fx, fy, fz = ux + s1x, uy + s1y, uz + s1z
-        self._filt = (ux + ux - a1 * fx + s2x, uy + uy - a1 * fy + s2y, uz + uz - a1 * fz + s2z,
-                      ux - a2 * fx, uy - a2 * fy, uz - a2 * fz)
+        x1x, x2x, y1x, y2x, x1y, x2y, y1y, y2y, x1z, x2z, y1z, y2z = f
+        fx = b0 * (ax + x1x + x1x + x2x) - a1 * y1x - a2 * y2x
+        fy = b0 * (ay + x1y + x1y + x2y) - a1 * y1y - a2 * y2y
+        fz = b0 * (az + x1z + x1z + x2z) - a1 * y1z - a2 * y2z
+        self._filt = (ax, x1x, fx, y1x, ay, x1y, fy, y1y, az, x1z, fz, y1z)
         f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         gate = g.rate_gate_rad_s
         band = g.accel_trust_band_g
