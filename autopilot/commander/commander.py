@@ -131,9 +131,8 @@ class Commander:
     def arming_refusal(self, wall_t: float) -> str:
         """Why arming would be refused now ("" = the pre-arm checks pass; SYS_STATUS reports it)."""
         est = self.core.estimator
-        return arming_refusal(self.cfg, self.imu_fresh(wall_t), est.q, self.failsafe,
-                              self.mode == FlightMode.OFFBOARD and not self.offboard_stream_ok(wall_t),
-                              est.tilt_aligned)
+        return arming_refusal(self.cfg, self.imu_fresh(wall_t), est.q, self.failsafe, self.mode == FlightMode.OFFBOARD
+                              and not self.offboard_stream_ok(wall_t), est.tilt_aligned)
 
     def arm(self, wall_t: float, force: bool = False) -> CmdResult:
         if self.armed:

@@ -7,14 +7,10 @@ specific force points along -gravity, which is false in a flip (thrust cut
 to 0.2 g and rotating) or in a hard manoeuvre, so it is gated off when |a|
 is far from g or the body rate is high, and faded in again after.
 
-Vibration: the rotors shake the accelerometer at their frequency and the blade
-pass (tens of m/s^2 at 90-200 Hz, aliased at 500 Hz). The tilt correction and
-the |a| trust gate read the accelerometer through a second-order Butterworth
-low-pass (``accel_cutoff_hz``, bilinear, its double zero at Nyquist): 10 Hz
-keeps 1 % of a 90 Hz tone and 0.1 % of one at 180-200 Hz, for the cost of two
-first-order sections (cascaded first-order sections at the same cutoff keep 1.4 %
-and 0.5 %). The vertical channel integrates the raw accelerometer: vibration
-averages out in the integral, and a filter's lag would change altitude hold.
+Rotor vibration: the tilt correction and the |a| trust gate read the
+accelerometer through a low-pass (``accel_cutoff_hz``; autopilot/core/accel_lowpass.py
+says which and why). The vertical channel integrates the raw accelerometer:
+vibration averages out in the integral, and a filter's lag would change altitude hold.
 
 Alignment on the ground (``motors_off``: the daemon disarmed, so the
 accelerometer sees gravity alone):
@@ -44,6 +40,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.core.accel_lowpass import lowpass_coefficients
 from autopilot.core.frames import QUAT_IDENTITY, Quat, Vec3, q_from_euler, q_integrate, q_to_euler
 
 
@@ -61,17 +58,6 @@ class EstimatorGains:
     baro_pos_gain_1_s: float  # complementary filter: position
     baro_vel_gain_1_s2: float  # complementary filter: velocity
     gravity_m_s2: float
-
-
-def lowpass_coefficients(cutoff_hz: float, dt_s: float) -> tuple[float, float, float]:
-    """(b0, a1, a2) of the second-order Butterworth low-pass (bilinear, prewarped; b1 = 2 b0, b2 = b0).
-    A cutoff of 0 or at or above 0.45 of the sample rate is no filter: (1, 0, 0)."""
-    if not cutoff_hz > 0.0 or not dt_s > 0.0 or cutoff_hz * dt_s >= 0.45:
-        return 1.0, 0.0, 0.0
-    k = math.tan(math.pi * cutoff_hz * dt_s)
-    r2k = math.sqrt(2.0) * k
-    n = 1.0 / (1.0 + r2k + k * k)
-    return k * k * n, 2.0 * (k * k - 1.0) * n, (1.0 - r2k + k * k) * n
 
 
 class Estimator:
