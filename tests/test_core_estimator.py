@@ -69,6 +69,7 @@ def test_level_accel_at_rest_pulls_a_tilted_estimate_back_to_level():
 
 @pytest.mark.parametrize("roll_deg, pitch_deg", [(20.0, -15.0), (-35.0, 10.0), (0.0, 60.0), (150.0, 0.0)])
 def test_tilted_start_is_recognised_from_the_first_accel_sample(roll_deg, pitch_deg):
+    # The first sample of the alignment window: the mean of one sample.
     truth = q_from_euler(math.radians(roll_deg), math.radians(pitch_deg), 0.0)
     est = Estimator(GAINS)
     est.update((0.0, 0.0, 0.0), accel_at_rest(truth), None, DT_S)
