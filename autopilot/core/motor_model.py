@@ -13,25 +13,27 @@ rotors really produce, or the lag is read as disturbance):
    ~w_d_dot * tau_m = 3 rad/s of rate error at every corner of a flip's ramps.
 
 Speeds are fractions of the rotor's maximum (the allocator's and the wire's
-unit); thrust is T_max m^2. The model state advances with the clipped
-command, so saturation is modelled too.
-
+unit); thrust is T_max m^2; the model advances with the clipped command.
 3. Say how fast the yaw share may move (``yaw_share_alpha``). A rotor's
    yaw torque is its drag k_m T plus the reaction J_r dOmega/dt of spinning
-   it up, and at hover the reaction is the larger part of any change faster
-   than ~7 rad/s: a yaw share that moves the drag torque by d(tau) delivers
-   (1 + T_r s) d(tau), T_r = J_r Omega_max sum(1/m_i) / (8 k_m T_max) (0.14 s
-   at hover on the paper's vehicle). Passed through the motor lag only, as
-   it was, the yaw loop ran at (1 + T_r s) / (1 + tau_m s) = 5.6x its
-   design gain above ~40 rad/s, a crossover near 330 rad/s where one step of
-   command delay the model does not know of (2 ms jitter at 500 Hz) leaves
-   no phase margin: a ~60 Hz limit cycle at the yaw torque bound, the
-   observer reading the mistimed reaction as a disturbance of several N m.
-   Through 1 / (1 + k T_r s) (k = ``yaw_filter_scale``, 2) the rotors
-   deliver the law's yaw torque at low frequency and 1/k of it above
-   ~3.6 rad/s: the yaw rate loop runs at half the roll/pitch bandwidth
-   there, as the PID baseline's yaw P (30 vs 60 1/s) and PX4's defaults
-   have it.
+   it up, the larger part of any change faster than ~7 rad/s at hover: a
+   yaw share moving the drag torque by d(tau) delivers (1 + T_r s) d(tau),
+   T_r = J_r Omega_max sum(1/m_i) / (8 k_m T_max) (0.14 s at hover). Through
+   the motor lag only, the yaw loop ran at 5.6x its design gain above
+   ~40 rad/s and one step of unmodelled delay left a ~60 Hz limit cycle; the
+   share goes through 1 / (1 + k T_r s) (k = ``yaw_filter_scale``, 2), so the
+   yaw rate loop runs at half the roll/pitch bandwidth, as PX4's defaults do.
+4. Never ask for more than the motors can give (``motor_torque_max_nm``,
+   Kt (I_max - I0) from the vehicle file): per step a rotor's speed moves at
+   most (Q_max - k_drag Omega^2) dt / J_r up and (Q_max + k_drag Omega^2)
+   dt / J_r down with a braking ESC (k_drag Omega^2 dt / J_r coasting). The
+   model's step is clipped there and so is the led command (u at that
+   reach, not 0 or 1), and the allocator plans within it.
+5. Follow the measured rotors (``observe``): with ESC telemetry each
+   report, ``rpm_delay_steps`` old, moves the model's speeds by its
+   difference from what the model said for that time, so a lag or limit the
+   model has wrong costs one step, not a drift (the flight core also fits
+   the lag to the reports, autopilot/core/lag_estimator.py).
 """
 
 from __future__ import annotations
@@ -181,19 +183,13 @@ class MotorModel:
 
     def observe_rad_s(self, speed_rad_s: Quad) -> Quad | None:
         """``observe`` in rad/s; returns the speed fractions it took (None: a report that is not four finite
-        speeds, ignored). The usual one-sample-old report is handled here, written out (every step)."""
+        speeds, ignored)."""
         r1, r2, r3, r4 = speed_rad_s
         if not math.isfinite(r1 + r2 + r3 + r4):
             return None
         k = 1.0 / self.cfg.rotor_speed_max_rad_s
-        r1, r2, r3, r4 = frac = (r1 * k, r2 * k, r3 * k, r4 * k)
-        h = self._history
-        if len(h) == 1:
-            o1, o2, o3, o4 = h[0]
-            s1, s2, s3, s4 = self._speed
-            self._speed = (s1 + (r1 - o1), s2 + (r2 - o2), s3 + (r3 - o3), s4 + (r4 - o4))
-        else:
-            self.observe(frac)
+        frac = (r1 * k, r2 * k, r3 * k, r4 * k)
+        self.observe(frac)
         return frac
 
     def observe(self, speed_frac: Quad) -> None:
@@ -215,12 +211,8 @@ class MotorModel:
             self._speed = speed_frac
 
     def yaw_share_alpha(self, dt_s: float) -> float:
-        """Per-step factor of the low-pass the allocator's yaw share goes through (1 = none).
-
-        Time constant k T_r at the modelled speeds (module docstring, item 3), at
-        least tau_m when the command is led (the yaw share is never led); none for
-        instant rotors, which have no spin-up reaction in this model either.
-        """
+        """Per-step factor of the yaw share's low-pass (1 = none): time constant k T_r at the modelled speeds
+        (item 3), at least tau_m when led (the yaw share is not); none for instant rotors (no reaction)."""
         return self.plan(dt_s)[1]
 
     def reachable_thrust_n(self, dt_s: float, lead: bool = True) -> tuple[Quad, Quad]:
