@@ -31,7 +31,9 @@ EXIT_TIMEOUT_S = 60.0
 RATE_HZ = 500
 STEP_US = 1_000_000 // RATE_HZ
 G = 9.81
-VEHICLE_FILE = CONFIG / "vehicle_ideal.yaml"  # the plant the end-to-end tests fly (the README says why)
+# The SITL protocol's mechanics are checked to the bit on the idealised vehicle: noise-free, no ESC_STATUS.
+# (The SITL's own default, and so the end-to-end flights', is the realistic config/vehicle.yaml.)
+VEHICLE_FILE = IDEAL_VEHICLE_FILE = CONFIG / "vehicle_ideal.yaml"
 NOISY_VEHICLE_FILE = CONFIG / "vehicle_noisy.yaml"
 HOVER = hover_command(load_vehicle(VEHICLE_FILE))
 OFF = (0.0, 0.0, 0.0, 0.0)
@@ -140,7 +142,10 @@ def sitl(tmp_path):
     started: list[Sitl] = []
 
     def start(*args: str) -> Sitl:
-        proc, port = launch_sitl(["--speed", "0", *args], tmp_path / f"sitl{len(started)}.stderr",
+        # The protocol's mechanics, checked to the bit: on the idealised vehicle, whose IMU is noise-free and
+        # which sends no ESC_STATUS, unless the test names a vehicle (the default is the realistic one).
+        vehicle = [] if "--vehicle" in args else ["--vehicle", str(IDEAL_VEHICLE_FILE)]
+        proc, port = launch_sitl(["--speed", "0", *vehicle, *args], tmp_path / f"sitl{len(started)}.stderr",
                                  timeout_s=STARTUP_TIMEOUT_S)
         s = Sitl(proc, port)
         started.append(s)

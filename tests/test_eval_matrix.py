@@ -17,7 +17,8 @@ from sitl.eval.scenario import load_scenario
 from core_helpers import REPO
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-FILES = f"vehicle: {REPO / 'config' / 'vehicle_ideal.yaml'}\ncontroller_config: {REPO / 'config' / 'controller.yaml'}\n"
+FILES = (f"vehicle: {REPO / 'config' / 'vehicle_ideal.yaml'}\n"
+         f"controller_config: {REPO / 'config' / 'controller_ideal.yaml'}\n")
 HOVER = FILES + """name: short_hover_nm
 duration_s: 1.0
 motor_lag: false

@@ -20,7 +20,7 @@ from core_helpers import REPO
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 IDEAL = REPO / "config" / "vehicle_ideal.yaml"
 HOVER = f"""vehicle: {IDEAL}
-controller_config: {REPO / 'config' / 'controller.yaml'}
+controller_config: {REPO / 'config' / 'controller_ideal.yaml'}
 name: short_hover_nm
 duration_s: 1.0
 motor_lag: false

@@ -85,7 +85,9 @@ def test_status_of_a_running_vehicle_exits_0_and_shows_its_state(vehicle: Vehicl
     assert r.returncode == 0, r.stderr
     f = fields(r.stdout)
     assert f["vehicle"] == "system 1, mode AUTO.LOITER"
-    assert (f["armed"], f["landed"], f["altitude"]) == ("no", "ON_GROUND", "0.00 m")
+    assert (f["armed"], f["landed"]) == ("no", "ON_GROUND")
+    # The realistic vehicle's barometer has 5 cm of noise: at rest the altitude estimate is within a few cm.
+    assert f["altitude"].endswith(" m") and abs(float(f["altitude"][:-2])) < 0.05, f["altitude"]
     assert f["attitude"].startswith("roll +0.0 pitch +0.0")
 
 

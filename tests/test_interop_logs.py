@@ -76,7 +76,8 @@ def test_mavlogdump_prints_every_attitude_the_daemon_logged(flown: harness.Stack
 def test_flight_record_and_truth_log_load_with_their_documented_columns_and_agree(flown: harness.Stack) -> None:
     rec_path = flown.log_dir / "flight_record.csv"
     assert rec_path.read_text().split("\n", 1)[0].split(",") == list(flight_log.COLUMNS)
-    assert flown.truth_log.read_text().split("\n", 1)[0].split(",") == list(truth_log.COLUMNS)
+    # The default vehicle (the realistic one) has ESC telemetry: the truth log has its rotor speeds too.
+    assert flown.truth_log.read_text().split("\n", 1)[0].split(",") == [*truth_log.COLUMNS, *truth_log.ROTOR_COLUMNS]
     record, truth = load_csv(rec_path), load_csv(flown.truth_log)
     t = record["t_s"]
     assert len(t) > 1000 and np.all(np.diff(t) > 0)

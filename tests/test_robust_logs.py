@@ -26,9 +26,11 @@ from autopilot.daemon.flight_log import COLUMNS as RECORD_COLUMNS
 from autopilot.params import store
 from autopilot.params.defs import PARAM_DEFS
 from autopilot.params.registry import ParamRegistry
-from sitl.server.truth_log import COLUMNS as TRUTH_COLUMNS
+from sitl.server.truth_log import COLUMNS, ROTOR_COLUMNS
 
 import harness
+
+TRUTH_COLUMNS = COLUMNS + ROTOR_COLUMNS  # the default (realistic) vehicle reports its rotors: speeds logged
 
 M = harness.mavutil.mavlink
 LINKS = ("sim", "gcs", "api")

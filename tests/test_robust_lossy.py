@@ -202,7 +202,11 @@ def test_the_double_flip_over_10pct_loss_and_2ms_jitter_in_simulated_time_ends_l
 
     Identical up to 3 s after the rotation, while every row is armed: what comes after the GCS decides to
     stop (SIGTERM disarms the daemon at a wall-clock moment) is a race, not the flight."""
-    flights = [lossy.lockstep_flight(tmp_path / name, JITTER_LINK) for name in ("a", "b")]
+    # The idealised vehicle: noise-free before arming, so where arming falls in the sample stream (the
+    # GCS's pace) leaves nothing behind; the realistic one's noise is indexed by sample. The realistic
+    # vehicle flies the same link in the test above.
+    ideal = ["--vehicle", str(harness.REPO / "config" / "vehicle_ideal.yaml")]
+    flights = [lossy.lockstep_flight(tmp_path / name, JITTER_LINK + ideal) for name in ("a", "b")]
     for r in flights:
         sl = r.sitl["sim_link"]
         assert sl["samples_lost"] > 0 and sl["answers_lost"] > 0 and sl["late_fraction"] > LATE_MIN, sl

@@ -167,6 +167,20 @@ class FlightCore:
             self.controller.reset(g)
             self.altitude.reset()
 
+    def _rotor_report(self, rotors: tuple[float, float, float, float], dt_s: float) -> None:
+        """ESC telemetry in: the notches move, the motor model follows the rotors and fits their lag."""
+        self.gyro_filters.set_rotor_speeds(rotors)
+        if self._lag_est is not None:  # the model follows the measured rotors now: back to the configured lag
+            self._lag_est = None
+            self.motors.set_config(self.motor_config)
+        motors = self.motors
+        frac = motors.observe_rad_s(rotors)
+        if frac is not None and self.motor_config.estimate_lag and self._observer:
+            tau = self._rpm_fit.update(frac, dt_s)
+            now = motors.cfg.tau_s
+            if tau is not None and abs(tau - now) > RPM_FIT_CHANGE * now:
+                motors.set_config(dataclasses.replace(self.motor_config, tau_s=tau))
+
     def step(self, imu: ImuInput, sp: Setpoint, dt_s: float) -> CoreOutput:
         g, a = imu.gyro_rad_s, imu.accel_m_s2
         # A sum is finite only when every term is (see frames.is_finite3): one check for six values.
@@ -189,19 +203,15 @@ class FlightCore:
         filters = self.gyro_filters
         rotors = imu.rotor_speed_rad_s
         if rotors is not None:
-            filters.set_rotor_speeds(rotors)
+            self._rotor_report(rotors, dt_s)
         g_f = filters.gyro(g, dt_s)
         lag_est = self._lag_est
         if lag_est is not None:
-            if rotors is not None:  # the model follows the measured rotors now: back to the configured lag
-                self._lag_est = lag_est = None
-                self.motors.set_config(self.motor_config)
-            else:
-                if dt_s != self._lag_dt_s:
-                    lag_est.retune(dt_s, filters.lowpass)
-                    self._lag_dt_s = dt_s
-                if lag_est.update(g_f):
-                    self.motors.set_config(dataclasses.replace(self.motor_config, tau_s=lag_est.lag_s))
+            if dt_s != self._lag_dt_s:
+                lag_est.retune(dt_s, filters.lowpass)
+                self._lag_dt_s = dt_s
+            if lag_est.update(g_f):
+                self.motors.set_config(dataclasses.replace(self.motor_config, tau_s=lag_est.lag_s))
         # One RateInput per core, refilled: the controllers read it during update and keep no reference.
         ri = self._rate_input
         ri.q, ri.rate_rad_s, ri.q_d, ri.rate_d_rad_s, ri.rate_d_dot_rad_s2 = (q, g_f, ref.q_d, ref.rate_d_rad_s,
@@ -218,13 +228,6 @@ class FlightCore:
         else:
             thrust = sp.thrust_n if math.isfinite(sp.thrust_n) else 0.0
         motors = self.motors
-        if rotors is not None:
-            frac = motors.observe_rad_s(rotors)
-            if frac is not None and self.motor_config.estimate_lag and self._observer:
-                tau = self._rpm_fit.update(frac, dt_s)
-                now = motors.cfg.tau_s
-                if tau is not None and abs(tau - now) > RPM_FIT_CHANGE * now:
-                    motors.set_config(dataclasses.replace(self.motor_config, tau_s=tau))
         lead = sp.airmode
         if sp.motors_on:
             bounds, yaw_alpha = motors.plan(dt_s, lead)

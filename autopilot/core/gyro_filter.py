@@ -30,13 +30,14 @@ phase below their band is left out (a few degrees at the loop's ~10 Hz).
 
 Notch: PX4's ``math::NotchFilter`` (alpha = tan(pi BW / fs), beta =
 -cos(2 pi f / fs)): b0 = b2 = 1 / (1 + alpha), b1 = a1 = 2 beta b0,
-a2 = (1 - alpha) b0, direct form II transposed.
+a2 = (1 - alpha) b0. Every filter runs in direct form I (see ``gyro``).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from autopilot.core.frames import Vec3
 
@@ -78,7 +79,7 @@ class GyroFilter:
     """The chain for one gyro, and the low-pass's twin for the torque (module docstring)."""
 
     __slots__ = ("cfg", "_fs", "_lp", "_g", "_t", "_nf", "_nf_s", "_b0_rpm", "_a2_rpm", "_c_min",
-                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_k_hz", "_pending", "_lp_on", "_nf_on", "_skip")
+                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_k_hz", "_pending", "_lp_on", "_nf_on", "_skip", "_cache")
 
     def __init__(self, cfg: GyroFilterConfig) -> None:
         self.cfg = cfg
@@ -90,43 +91,37 @@ class GyroFilter:
         self._lp_on = self._nf_on = False
         self._skip = True  # the first report moves the notches
         self._b0_rpm = self._a2_rpm = self._c_min = self._k_hz = 0.0
-        self._g = [0.0] * 6  # low-pass state, (s1, s2) per axis
-        self._t = [0.0] * 6
-        self._nf_s = [0.0] * 6
-        self._rpm_s: list[tuple[float, ...]] = []
+        z = (0.0,) * 12  # DF1 state per axis: x[n-1], x[n-2], y[n-1], y[n-2]
+        self._g = self._t = self._nf_s = z
+        self._cache: dict[float, Any] = {}  # dt -> the coefficients ``retune`` sets
+        self._rpm_s: list[tuple[float, ...] | None] = []
         self._rpm_coef: list[tuple[float, bool]] = []
         self.reset()
 
     def reset(self, gyro_rad_s: Vec3 | None = None) -> None:
         """Zero state; with ``gyro_rad_s``, settled at that rate (and no torque) from the next sample on."""
         self._pending = gyro_rad_s
-        self._g = [0.0] * 6
-        self._t = [0.0] * 6
-        self._nf_s = [0.0] * 6
+        self._g = self._t = self._nf_s = (0.0,) * 12
         n = 4 * max(0, self.cfg.rpm_harmonics)
-        self._rpm_s = [(0.0,) * 8] * n  # per notch, DF1: x[n-1], x[n-2], y[n-1], y[n-2], roll and pitch
+        self._rpm_s = [None] * n  # per notch, DF1: x[n-1], x[n-2], y[n-1], y[n-2], roll and pitch; None: at rest
         self._rpm_coef = [(0.0, False)] * n  # (a1, on): a notch that is off passes the sample through
 
     def prime(self, gyro_rad_s: Vec3, torque_nm: Vec3) -> None:
-        """Start every filter settled at these inputs, as if they had been there for ever."""
-        self._settle(self._g, gyro_rad_s, self._lp)
-        self._settle(self._t, torque_nm, self._lp)
-        if self._nf_on:
-            self._settle(self._nf_s, gyro_rad_s, self._nf)
-        x0, x1 = gyro_rad_s[0], gyro_rad_s[1]
-        self._rpm_s = [(x0, x0, x0, x0, x1, x1, x1, x1)] * len(self._rpm_s)
-
-    @staticmethod
-    def _settle(state: list[float], x: Vec3, coef: tuple[float, float, float, float, float]) -> None:
-        b0, b1, b2, a1, a2 = coef
-        dc = (b0 + b1 + b2) / (1.0 + a1 + a2)
-        for i in range(3):
-            y = dc * x[i]
-            # DF2T at rest: s2 = b2 x - a2 y, s1 = b1 x - a1 y + s2.
-            s2 = b2 * x[i] - a2 * y
-            state[2 * i], state[2 * i + 1] = b1 * x[i] - a1 * y + s2, s2
+        """Start every filter settled at these inputs, as if they had been there for ever (unit DC gain)."""
+        x0, x1, x2 = gyro_rad_s
+        self._g = self._nf_s = (x0, x0, x0, x0, x1, x1, x1, x1, x2, x2, x2, x2)
+        t0, t1, t2 = torque_nm
+        self._t = (t0, t0, t0, t0, t1, t1, t1, t1, t2, t2, t2, t2)
+        self._rpm_s = [None] * len(self._rpm_s)  # at rest at the next sample
 
     def retune(self, dt_s: float) -> None:
+        """Coefficients for ``dt_s``, cached: a lossy link alternates between one and two sample periods."""
+        hit = self._cache.get(dt_s)
+        if hit is not None:
+            (self._fs, self._lp, self._lp_on, self.delay_s, self._nf, self._nf_on, self._b0_rpm, self._a2_rpm,
+             self._c_min, self._k_hz) = hit
+            self._dt_s = dt_s
+            return
         fs = 1.0 / dt_s
         c = self.cfg
         self._fs = fs
@@ -147,6 +142,10 @@ class GyroFilter:
         self._c_min = math.cos(TWO_PI * min(c.rpm_min_hz, 0.5 * fs) / fs)
         self._k_hz = 1.0 / (TWO_PI * fs)  # rad/s of rotor speed -> cycles per sample
         self._dt_s = dt_s
+        if len(self._cache) >= 16:
+            self._cache.clear()  # dt all over the place: bounded memory, recompute
+        self._cache[dt_s] = (fs, self._lp, self._lp_on, self.delay_s, self._nf, self._nf_on, self._b0_rpm,
+                             self._a2_rpm, self._c_min, self._k_hz)
 
     @property
     def lowpass(self) -> tuple[float, float, float, float, float]:
@@ -192,32 +191,24 @@ class GyroFilter:
         if self._pending is not None:
             self.prime(self._pending, (0.0, 0.0, 0.0))
             self._pending = None
-        x0, x1, x2 = y0, y1, y2 = gyro_rad_s
+        y0, y1, y2 = x0, x1, x2 = gyro_rad_s
+        # Direct form I, state (x[n-1], x[n-2], y[n-1], y[n-2]) per axis: new coefficients (dt changed) act on
+        # past samples, where the transposed form's state would jump by their products.
         if self._lp_on:
-            b0, b1, b2, a1, a2 = self._lp
-            s = self._g
-            y0 = b0 * x0 + s[0]
-            s[0] = b1 * x0 - a1 * y0 + s[1]
-            s[1] = b2 * x0 - a2 * y0
-            y1 = b0 * x1 + s[2]
-            s[2] = b1 * x1 - a1 * y1 + s[3]
-            s[3] = b2 * x1 - a2 * y1
-            y2 = b0 * x2 + s[4]
-            s[4] = b1 * x2 - a1 * y2 + s[5]
-            s[5] = b2 * x2 - a2 * y2
+            b0, _, _, a1, a2 = self._lp  # b1 = 2 b0, b2 = b0
+            p0, q0, r0, t0, p1, q1, r1, t1, p2, q2, r2, t2 = self._g
+            y0 = b0 * (x0 + p0 + p0 + q0) - a1 * r0 - a2 * t0
+            y1 = b0 * (x1 + p1 + p1 + q1) - a1 * r1 - a2 * t1
+            y2 = b0 * (x2 + p2 + p2 + q2) - a1 * r2 - a2 * t2
+            self._g = (x0, p0, y0, r0, x1, p1, y1, r1, x2, p2, y2, r2)
         if self._nf_on:
-            b0, b1, _, _, a2 = self._nf
-            s = self._nf_s
+            b0, a1, _, _, a2 = self._nf  # b2 = b0, a1 = b1
             x0, x1, x2 = y0, y1, y2
-            y0 = b0 * x0 + s[0]
-            s[0] = b1 * (x0 - y0) + s[1]
-            s[1] = b0 * x0 - a2 * y0
-            y1 = b0 * x1 + s[2]
-            s[2] = b1 * (x1 - y1) + s[3]
-            s[3] = b0 * x1 - a2 * y1
-            y2 = b0 * x2 + s[4]
-            s[4] = b1 * (x2 - y2) + s[5]
-            s[5] = b0 * x2 - a2 * y2
+            p0, q0, r0, t0, p1, q1, r1, t1, p2, q2, r2, t2 = self._nf_s
+            y0 = b0 * (x0 + q0) + a1 * (p0 - r0) - a2 * t0
+            y1 = b0 * (x1 + q1) + a1 * (p1 - r1) - a2 * t1
+            y2 = b0 * (x2 + q2) + a1 * (p2 - r2) - a2 * t2
+            self._nf_s = (x0, p0, y0, r0, x1, p1, y1, r1, x2, p2, y2, r2)
         coef = self._rpm_coef
         if coef:
             # Direct form I (state: the last two inputs and outputs): a notch that moves every step rings
@@ -226,75 +217,71 @@ class GyroFilter:
             # notch, unpacked and packed once: indexing a flat list per value cost twice the arithmetic.
             b0, a2 = self._b0_rpm, self._a2_rpm
             st = self._rpm_s
+            # A notch that is off passes the sample and forgets its state (None): turned on again it starts
+            # at rest at the signal of then, not from the one it was left with.
             if len(coef) == 4:  # the fundamental only (the default), written out: no loop, no indexing
                 c1, c2, c3, c4 = coef
                 s1, s2, s3, s4 = st
                 a1, on = c1
                 if on:
-                    p0, q0, r0, t0, p1, q1, r1, t1 = s1
+                    p0, q0, r0, t0, p1, q1, r1, t1 = s1 if s1 is not None else (y0, y0, y0, y0, y1, y1, y1, y1)
                     z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
                     z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
                     s1 = (y0, p0, z0, r0, y1, p1, z1, r1)
                     y0, y1 = z0, z1
                 else:
-                    s1 = (y0, y0, y0, y0, y1, y1, y1, y1)
+                    s1 = None
                 a1, on = c2
                 if on:
-                    p0, q0, r0, t0, p1, q1, r1, t1 = s2
+                    p0, q0, r0, t0, p1, q1, r1, t1 = s2 if s2 is not None else (y0, y0, y0, y0, y1, y1, y1, y1)
                     z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
                     z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
                     s2 = (y0, p0, z0, r0, y1, p1, z1, r1)
                     y0, y1 = z0, z1
                 else:
-                    s2 = (y0, y0, y0, y0, y1, y1, y1, y1)
+                    s2 = None
                 a1, on = c3
                 if on:
-                    p0, q0, r0, t0, p1, q1, r1, t1 = s3
+                    p0, q0, r0, t0, p1, q1, r1, t1 = s3 if s3 is not None else (y0, y0, y0, y0, y1, y1, y1, y1)
                     z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
                     z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
                     s3 = (y0, p0, z0, r0, y1, p1, z1, r1)
                     y0, y1 = z0, z1
                 else:
-                    s3 = (y0, y0, y0, y0, y1, y1, y1, y1)
+                    s3 = None
                 a1, on = c4
                 if on:
-                    p0, q0, r0, t0, p1, q1, r1, t1 = s4
+                    p0, q0, r0, t0, p1, q1, r1, t1 = s4 if s4 is not None else (y0, y0, y0, y0, y1, y1, y1, y1)
                     z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
                     z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
                     s4 = (y0, p0, z0, r0, y1, p1, z1, r1)
                     y0, y1 = z0, z1
                 else:
-                    s4 = (y0, y0, y0, y0, y1, y1, y1, y1)
+                    s4 = None
                 self._rpm_s = [s1, s2, s3, s4]
                 return (y0, y1, y2)
             for j in range(len(coef)):
                 a1, on = coef[j]  # a1 = b1 = 2 beta b0 = -2 cos(2 pi f / fs) b0
                 if on:
-                    p0, q0, r0, t0, p1, q1, r1, t1 = st[j]  # x[n-1], x[n-2], y[n-1], y[n-2]
+                    sj = st[j]
+                    p0, q0, r0, t0, p1, q1, r1, t1 = sj if sj is not None else (y0, y0, y0, y0, y1, y1, y1, y1)
                     z0 = b0 * (y0 + q0) + a1 * (p0 - r0) - a2 * t0
                     z1 = b0 * (y1 + q1) + a1 * (p1 - r1) - a2 * t1
                     st[j] = (y0, p0, z0, r0, y1, p1, z1, r1)
                     y0, y1 = z0, z1
                 else:
-                    # Off, it passes the sample and its state follows it, so turning it on again later starts
-                    # from the signal of then, not from the one it was left with.
-                    st[j] = (y0, y0, y0, y0, y1, y1, y1, y1)
+                    st[j] = None
         return (y0, y1, y2)
 
     def torque(self, torque_nm: Vec3) -> Vec3:
         """The low-pass's twin: the torque as the filtered gyro will see its effect (after ``gyro``)."""
         if not self._lp_on:
             return torque_nm
-        b0, b1, b2, a1, a2 = self._lp
-        s = self._t
+        b0, _, _, a1, a2 = self._lp
         x0, x1, x2 = torque_nm
-        y0 = b0 * x0 + s[0]
-        s[0] = b1 * x0 - a1 * y0 + s[1]
-        s[1] = b2 * x0 - a2 * y0
-        y1 = b0 * x1 + s[2]
-        s[2] = b1 * x1 - a1 * y1 + s[3]
-        s[3] = b2 * x1 - a2 * y1
-        y2 = b0 * x2 + s[4]
-        s[4] = b1 * x2 - a1 * y2 + s[5]
-        s[5] = b2 * x2 - a2 * y2
+        p0, q0, r0, t0, p1, q1, r1, t1, p2, q2, r2, t2 = self._t
+        y0 = b0 * (x0 + p0 + p0 + q0) - a1 * r0 - a2 * t0
+        y1 = b0 * (x1 + p1 + p1 + q1) - a1 * r1 - a2 * t1
+        y2 = b0 * (x2 + p2 + p2 + q2) - a1 * r2 - a2 * t2
+        self._t = (x0, p0, y0, r0, x1, p1, y1, r1, x2, p2, y2, r2)
         return (y0, y1, y2)

@@ -41,7 +41,7 @@ class LagEstimator:
     """Candidate lags for roll and pitch, scored on the filtered gyro's second differences."""
 
     __slots__ = ("candidates_s", "_inv_j", "_lp", "_s", "_x", "_xp", "_y1", "_y2", "_score", "_spread", "_alpha",
-                 "_dt_s", "_keep", "choice", "_n", "_tf")
+                 "_dt_s", "_keep", "choice", "_n", "_tf", "_cache")
 
     def __init__(self, inertia_kg_m2: Vec3, prior_s: float = 0.0) -> None:
         """``prior_s``: the configured lag, flown until the evidence decides (0: none configured, PRIOR_S)."""
@@ -52,6 +52,7 @@ class LagEstimator:
         self._dt_s = -1.0
         self._alpha: list[float] = []
         self._keep = 0.0
+        self._cache: dict[float, tuple[list[float], float]] = {}
         self.choice = self.candidates_s.index(prior)  # the prior until the evidence decides
         self.reset()
 
@@ -62,7 +63,7 @@ class LagEstimator:
 
     def reset(self) -> None:
         n = len(self.candidates_s)
-        self._s = [0.0] * 4  # the torque low-pass, (s1, s2) per axis (roll, pitch)
+        self._s = (0.0,) * 8  # the torque low-pass: x[n-1], x[n-2], y[n-1], y[n-2] per axis (roll, pitch)
         self._tf = (0.0, 0.0)
         self._x = [0.0] * (2 * n)
         self._xp = [0.0] * (2 * n)
@@ -73,22 +74,25 @@ class LagEstimator:
         self._n = 0
 
     def retune(self, dt_s: float, lowpass: tuple[float, float, float, float, float]) -> None:
+        """Coefficients for ``dt_s`` (cached: a lossy link alternates between one and two periods)."""
         self._lp = lowpass
-        self._alpha = [1.0 if t <= 0.0 else 1.0 - math.exp(-dt_s / t) for t in self.candidates_s]
-        self._keep = math.exp(-dt_s / MEMORY_S)
+        hit = self._cache.get(dt_s)
+        if hit is None:
+            if len(self._cache) >= 16:
+                self._cache.clear()
+            hit = self._cache[dt_s] = ([1.0 if t <= 0.0 else 1.0 - math.exp(-dt_s / t) for t in self.candidates_s],
+                                       math.exp(-dt_s / MEMORY_S))
+        self._alpha, self._keep = hit
         self._dt_s = dt_s
 
     def push_torque(self, torque_nm: Vec3) -> None:
         """The torque the allocator fitted for the coming interval (before any modelled lag)."""
-        b0, b1, b2, a1, a2 = self._lp
-        s = self._s
+        b0, _, _, a1, a2 = self._lp  # the gyro's low-pass (b1 = 2 b0, b2 = b0), direct form I as there
         x0, x1 = torque_nm[0], torque_nm[1]
-        y0 = b0 * x0 + s[0]
-        s[0] = b1 * x0 - a1 * y0 + s[1]
-        s[1] = b2 * x0 - a2 * y0
-        y1 = b0 * x1 + s[2]
-        s[2] = b1 * x1 - a1 * y1 + s[3]
-        s[3] = b2 * x1 - a2 * y1
+        p0, q0, r0, t0, p1, q1, r1, t1 = self._s
+        y0 = b0 * (x0 + p0 + p0 + q0) - a1 * r0 - a2 * t0
+        y1 = b0 * (x1 + p1 + p1 + q1) - a1 * r1 - a2 * t1
+        self._s = (x0, p0, y0, r0, x1, p1, y1, r1)
         self._tf = (y0, y1)
 
     def update(self, rate_f_rad_s: Vec3) -> bool:

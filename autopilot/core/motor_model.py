@@ -11,9 +11,7 @@ rotors really produce, or the lag is read as disturbance):
    step, >= tau_m = no lead): u = m + (alpha_e / alpha) (target - m),
    clipped to [0, 1]. This is not in the paper; without it a 25 ms lag costs
    ~w_d_dot * tau_m = 3 rad/s of rate error at every corner of a flip's ramps.
-
-Speeds are fractions of the rotor's maximum (the allocator's and the wire's
-unit); thrust is T_max m^2; the model advances with the clipped command.
+Speeds: fractions of the top speed (the wire's unit); thrust T_max m^2; the model takes the clipped command.
 3. Say how fast the yaw share may move (``yaw_share_alpha``). A rotor's
    yaw torque is its drag k_m T plus the reaction J_r dOmega/dt of spinning
    it up, the larger part of any change faster than ~7 rad/s at hover: a
@@ -174,8 +172,7 @@ class MotorModel:
         return (lo, (t * (m1 * m1), t * (m2 * m2), t * (m3 * m3), t * (m4 * m4))), yaw_alpha
 
     def _reach(self, m: float, a: float, b: float) -> tuple[float, float]:
-        """The speed fractions one rotor can reach by the step's end: the lag's (0 and 1 commanded) within
-        the torque limit's."""
+        """One rotor's reachable speed fractions at the step's end: the lag's within the torque limit's."""
         d = self._drag * m * m
         lo, hi = m * b, m * b + a
         lo_t, hi_t = m - self._down - d, m + self._up - d
@@ -188,14 +185,18 @@ class MotorModel:
         if not math.isfinite(r1 + r2 + r3 + r4):
             return None
         k = 1.0 / self.cfg.rotor_speed_max_rad_s
-        frac = (r1 * k, r2 * k, r3 * k, r4 * k)
-        self.observe(frac)
+        r1, r2, r3, r4 = frac = (r1 * k, r2 * k, r3 * k, r4 * k)
+        h = self._history
+        if len(h) == 1:  # the usual one-sample-old report, ``observe`` written out (every step)
+            o1, o2, o3, o4 = h[0]
+            s1, s2, s3, s4 = self._speed
+            self._speed = (s1 + (r1 - o1), s2 + (r2 - o2), s3 + (r3 - o3), s4 + (r4 - o4))
+        else:
+            self.observe(frac)
         return frac
 
     def observe(self, speed_frac: Quad) -> None:
-        """Rotor speeds as the ESCs report them, ``rpm_delay_steps`` samples old (item 5): the model's speeds
-        move by the report's difference from what the model said then, so its lag and limits predict one
-        step at a time from the measured rotors and a lag or a limit it has wrong does not accumulate."""
+        """ESC-reported speeds, ``rpm_delay_steps`` old (item 5): the model moves by their miss of its own."""
         h = self._history
         if h:
             o1, o2, o3, o4 = h[0]

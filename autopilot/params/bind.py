@@ -87,7 +87,8 @@ def commander_config(reg: ParamRegistry, model: Vehicle, rate_hz: float) -> Comm
         flip_rate_max_rad_s=float(g("FLIP_W_MAX")), flip_ramp_s=float(g("FLIP_RAMP_T")),
         flip_elevation_s=float(g("FLIP_ELEV_T")), flip_min_alt_m=float(g("FLIP_MIN_ALT")),
         flip_max_tilt_rad=math.radians(g("FLIP_MAX_TILT")), flip_thrust_frac=float(g("FLIP_THR_FRAC")),
-        flip_thrust_elevation=float(g("FLIP_THR_ELEV")), flip_ff_preview_s=ff_preview_s(float(g("FLIP_FF_PREVIEW")), float(g("ADRC_MOTOR_TAU"))),
+        flip_thrust_elevation=float(g("FLIP_THR_ELEV")),
+        flip_ff_preview_s=ff_preview_s(float(g("FLIP_FF_PREVIEW")), float(g("ADRC_MOTOR_TAU"))),
         weight_n=weight, idle_thrust_n=defs.IDLE_THRUST_MG.default * weight, limits=lim)
 
 

@@ -50,8 +50,8 @@ class ControllerConfig:
     pid: PidGains = field_of(FieldSpec(from_mapping(PidGains, {}, fields=defs.PID_FIELDS), fields=defs.PID_FIELDS))
     altitude: AltitudeGains = field_of(FieldSpec(from_mapping(AltitudeGains, {}, fields=defs.ALTITUDE_FIELDS),
                                                  fields=defs.ALTITUDE_FIELDS))
-    gyro_filter: GyroFilterConfig = field_of(FieldSpec(from_mapping(GyroFilterConfig, {}, fields=defs.GYRO_FILTER_FIELDS),
-                                                       fields=defs.GYRO_FILTER_FIELDS))
+    gyro_filter: GyroFilterConfig = field_of(FieldSpec(
+        from_mapping(GyroFilterConfig, {}, fields=defs.GYRO_FILTER_FIELDS), fields=defs.GYRO_FILTER_FIELDS))
     pid_gyro_filter: GyroFilterConfig = field_of(FieldSpec(
         from_mapping(GyroFilterConfig, {}, fields=defs.PID_GYRO_FILTER_FIELDS), fields=defs.PID_GYRO_FILTER_FIELDS))
     flip_ff_preview_s: float = field_of(defs.FLIP_FF_PREVIEW)

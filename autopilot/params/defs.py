@@ -112,10 +112,10 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("IMU_GYRO_CUTOFF", 25.0, 0.0, 1000.0, "Hz", "Gyro low-pass cutoff (2nd-order Butterworth); 0 disables"),
     _f("IMU_GYRO_NF0_FRQ", 0.0, 0.0, 1000.0, "Hz", "Gyro static notch centre; 0 disables"),
     _f("IMU_GYRO_NF0_BW", 20.0, 0.0, 200.0, "Hz", "Gyro static notch bandwidth"),
-    _i("IMU_GYRO_DNF_EN", 1, 0, 1, "Gyro notches following each rotor's ESC-reported RPM: 1 on, 0 off"),
+    _i("IMU_GYRO_DNF_EN", 0, 0, 1, "Gyro notches following each rotor's ESC-reported RPM: 1 on, 0 off"),
     _i("IMU_GYRO_DNF_HMC", 1, 1, 4, "Rotor-speed notch harmonics per rotor (2: rotor and 2-blade pass)"),
     _f("IMU_GYRO_DNF_BW", 15.0, 1.0, 100.0, "Hz", "Rotor-speed notch bandwidth"),
-    _f("IMU_GYRO_DNF_MIN", 80.0, 0.0, 200.0, "Hz", "Rotor-speed notches off below this frequency"),
+    _f("IMU_GYRO_DNF_MIN", 100.0, 0.0, 200.0, "Hz", "Rotor-speed notches off below this frequency"),
 )
 
 _BY_NAME = {d.name: d for d in PARAM_DEFS}
@@ -151,8 +151,11 @@ GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     "cutoff_hz": _fs("IMU_GYRO_CUTOFF"),
     "notch_hz": _fs("IMU_GYRO_NF0_FRQ"),
     "notch_bw_hz": _fs("IMU_GYRO_NF0_BW"),
-    "rpm_harmonics": FieldSpec(1, 0, 4, "harmonics", "rotor-speed notches per rotor (IMU_GYRO_DNF_HMC; 0: off, "
-                               "IMU_GYRO_DNF_EN 0)"),
+    # Off by default, as PX4 ships IMU_GYRO_DNF_EN: on the realistic vehicle the 25 Hz low-pass leaves them
+    # nothing to do (paper flip RMS the same with and without, at the profile's vibration and at twice it)
+    # and they cost a fifth of a control step.
+    "rpm_harmonics": FieldSpec(0, 0, 4, "harmonics", "rotor-speed notches per rotor (IMU_GYRO_DNF_HMC when "
+                               "IMU_GYRO_DNF_EN is 1; 0: off)"),
     "rpm_bw_hz": _fs("IMU_GYRO_DNF_BW"),
     "rpm_min_hz": _fs("IMU_GYRO_DNF_MIN"),
 }

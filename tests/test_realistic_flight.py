@@ -1,0 +1,103 @@
+"""Issue 13's acceptance on the realistic vehicle (config/vehicle.yaml), offline at 500 Hz, seeds 1-3.
+
+ADRC with the shipped defaults (config/controller.yaml) on the paper's double flip, the controller told the
+nominal 25 ms rotor lag; ESC telemetry on or off per test. The flights are chaotic in their last bits, so
+every limit is judged on each of three seeds and the ratios against the PID on their medians. The figures
+each limit was set against are in docs/results.md ("The flight core on the realistic vehicle").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import statistics
+
+import numpy as np
+import pytest
+
+from autopilot.core.flip import ALTITUDE_AFTER_ROTATION_S
+from autopilot.core.frames import tilt_rad
+from sitl.eval.metrics import Metrics
+from sitl.eval.offline import run_offline
+from sitl.eval.record import COLUMNS
+from sitl.eval.scenario import Scenario, load_scenario
+from sitl.eval.sweep import plant_at
+from sitl.paths import SCENARIOS
+
+SEEDS = (1, 2, 3)
+PAPER = SCENARIOS / "paper_double_flip_realistic.yaml"
+
+
+def scenario(path=PAPER, telemetry: bool = True, **plant: float) -> Scenario:  # type: ignore[no-untyped-def]
+    scn = plant_at(load_scenario(path), "esc_telemetry.enabled", 1.0 if telemetry else 0.0)
+    for field, value in plant.items():
+        scn = plant_at(scn, field.replace("__", "."), value)
+    return scn
+
+
+def flights(scn: Scenario, controller: str = "adrc") -> list[Metrics]:
+    return [run_offline(scn, controller, seed=s, record=False).metrics for s in SEEDS]
+
+
+def rms(ms: list[Metrics]) -> float:
+    return statistics.median(m.rms_rate_error_rad_s for m in ms)
+
+
+@pytest.mark.parametrize("telemetry", [False, True])
+def test_paper_flip_meets_the_tight_criteria(telemetry: bool) -> None:
+    for m in flights(scenario(telemetry=telemetry)):
+        assert m.peak_rate_error_rad_s < 2.5
+        assert m.rms_rate_error_rad_s < (0.35 if telemetry else 0.5)
+        assert m.attitude_error_deg_end < 1.5
+        assert m.attitude_error_deg_settled < 1.0
+        assert m.altitude_lost_m < 1.0
+
+
+@pytest.mark.parametrize("lag_s", [0.015, 0.05])
+def test_a_plant_lag_the_controller_does_not_know_with_esc_telemetry(lag_s: float) -> None:
+    """The rpm reports' lag fit (autopilot/core/lag_estimator.py RotorLagFit) finds the plant's."""
+    for m in flights(scenario(telemetry=True, motor_time_constant_s=lag_s)):
+        assert m.rms_rate_error_rad_s < 0.4
+
+
+def test_a_faster_plant_lag_without_telemetry() -> None:
+    for m in flights(scenario(telemetry=False, motor_time_constant_s=0.015)):
+        assert m.rms_rate_error_rad_s < 0.6
+
+
+def test_the_observer_told_of_no_lag_and_no_telemetry_flies_no_worse_than_the_pid() -> None:
+    """The in-flight multiple-model estimate (LagEstimator) against the PID, which needs no lag model."""
+    scn = scenario(telemetry=False)
+    scn = dataclasses.replace(scn, spec=dataclasses.replace(scn.spec, eso_motor_model=False))
+    adrc, pid = flights(scn), flights(scn, "pid")
+    assert max(m.rms_rate_error_rad_s for m in adrc) < 2.0  # it tumbled before (RMS 18 rad/s)
+    assert rms(adrc) <= 1.0 * rms(pid)
+
+
+@pytest.mark.parametrize("telemetry", [False, True])
+def test_extra_gyro_noise_costs_adrc_no_more_than_the_pid(telemetry: bool) -> None:
+    scn = scenario(telemetry=telemetry, noise__gyro_noise_rad_s=0.05)
+    adrc = flights(scn)
+    assert rms(adrc) <= 1.0 * rms(flights(scn, "pid"))
+    assert max(m.altitude_lost_m for m in adrc) < 1.0
+
+
+def test_the_inertia_model_30_percent_low_without_telemetry() -> None:
+    scn = scenario(SCENARIOS / "flip_inertia_minus30_realistic.yaml", telemetry=False)
+    assert rms(flights(scn)) <= 0.7 * rms(flights(scn, "pid"))
+
+
+def test_rotor_vibration_of_30_m_s2_on_the_accelerometer_leaves_the_vehicle_level_after_the_flip() -> None:
+    """19 m/s^2 per rotor: at hover the accelerometer swings +-28 to +-56 m/s^2 on its worst axis (seeds 1-3).
+    The tilt correction reads a 10 Hz low-pass of it (autopilot/core/estimator.py), so 2 s after the
+    rotation the vehicle is level within 1 deg."""
+    scn = scenario(telemetry=True, imu__vibration_accel_m_s2=19.0)
+    scn = dataclasses.replace(scn, spec=dataclasses.replace(scn.spec, duration_s=4.0))
+    flip = scn.spec.maneuver.flip_spec()
+    t_check = scn.spec.maneuver.start_s + flip.times_s()[4] + 2.0
+    assert t_check > scn.spec.maneuver.start_s + flip.times_s()[4] + ALTITUDE_AFTER_ROTATION_S
+    col = {c: i for i, c in enumerate(COLUMNS)}
+    for seed in SEEDS:
+        rec = run_offline(scn, "adrc", seed=seed).record
+        row = rec[int(np.searchsorted(rec[:, col["t_s"]], t_check))]
+        q = (row[col["qw"]], row[col["qx"]], row[col["qy"]], row[col["qz"]])
+        assert np.degrees(tilt_rad(q)) < 1.0
