@@ -23,8 +23,9 @@ scenarios:
   - {file: scenarios/triple_flip.yaml, label: "triple flip"}
   - {file: scenarios/roll_flip.yaml, label: "roll double flip"}
   - {file: scenarios/back_flip.yaml, label: "back-flip (negative pitch)"}
-  # The realistic profile (config/vehicle.yaml), flown by today's controller and defaults.
+  # The realistic profile (config/vehicle.yaml, ESC telemetry on), flown by the shipped defaults.
   - {file: scenarios/paper_double_flip_realistic.yaml, label: "realistic vehicle: nominal double flip"}
+  - {file: scenarios/paper_double_flip_realistic_no_lag_model.yaml, label: "realistic vehicle: controller told of no lag"}
   - {file: scenarios/flip_disturbance_nm_realistic.yaml, label: "realistic vehicle: flip under the N m disturbance"}
   - {file: scenarios/flip_inertia_minus30_realistic.yaml, label: "realistic vehicle: inertia model -30 %"}
 figures:
@@ -41,6 +42,55 @@ sweeps:   # one field of the plant's vehicle stepped through values; the control
     unit: rad/s
     seeds: [1, 2, 3]
     values: [0.0, 0.003, 0.01, 0.02, 0.03, 0.05, 0.075, 0.1]   # 0.003: the realistic profile's
+  - name: gyro_noise_no_esc
+    label: gyro white noise per sample, without ESC telemetry
+    scenario: scenarios/paper_double_flip_realistic.yaml
+    field: noise.gyro_noise_rad_s
+    unit: rad/s
+    seeds: [1, 2, 3]
+    values: [0.0, 0.003, 0.02, 0.05, 0.1]
+    fixed: [{label: no ESC telemetry, field: esc_telemetry.enabled, value: 0.0}]
+  # The observer's bandwidth against noise: RMS against w_o at three gyro noise levels (the PID has no
+  # observer: its line is flat, its level the noise's cost to it).
+  - name: eso_bw_noise_0003
+    label: "observer bandwidth w_o, gyro noise 0.003 rad/s (the profile's)"
+    scenario: scenarios/paper_double_flip_realistic.yaml
+    field: controller.adrc.eso_bandwidth_rad_s
+    unit: rad/s
+    seeds: [1, 2, 3]
+    values: [150.0, 250.0, 400.0, 600.0, 800.0]   # 400: the shipped ADRC_ESO_BW
+  - name: eso_bw_noise_002
+    label: "observer bandwidth w_o, gyro noise 0.02 rad/s"
+    scenario: scenarios/paper_double_flip_realistic.yaml
+    field: controller.adrc.eso_bandwidth_rad_s
+    unit: rad/s
+    seeds: [1, 2, 3]
+    values: [150.0, 250.0, 400.0, 600.0, 800.0]
+    fixed: [{label: gyro noise 0.02, field: noise.gyro_noise_rad_s, value: 0.02}]
+  - name: eso_bw_noise_005
+    label: "observer bandwidth w_o, gyro noise 0.05 rad/s"
+    scenario: scenarios/paper_double_flip_realistic.yaml
+    field: controller.adrc.eso_bandwidth_rad_s
+    unit: rad/s
+    seeds: [1, 2, 3]
+    values: [150.0, 250.0, 400.0, 600.0, 800.0]
+    fixed: [{label: gyro noise 0.05, field: noise.gyro_noise_rad_s, value: 0.05}]
+  # A plant lag the controller does not know (it keeps 25 ms), with and without ESC telemetry.
+  - name: plant_lag
+    label: plant rotor lag (the controller keeps 25 ms), with ESC telemetry
+    scenario: scenarios/paper_double_flip_realistic.yaml
+    field: motor_time_constant_s
+    unit: s
+    seeds: [1, 2, 3]
+    values: [0.015, 0.025, 0.035, 0.05]
+  - name: plant_lag_no_esc
+    label: plant rotor lag (the controller keeps 25 ms), without ESC telemetry
+    scenario: scenarios/paper_double_flip_realistic.yaml
+    field: motor_time_constant_s
+    unit: s
+    seeds: [1, 2, 3]
+    values: [0.015, 0.025, 0.035, 0.05]
+    fixed: [{label: no ESC telemetry, field: esc_telemetry.enabled, value: 0.0}]
   - name: motor_current
     label: motor current limit (torque Kt (I - I0), Kt = 0.0104 N m/A)
     scenario: scenarios/paper_double_flip_realistic.yaml
@@ -58,7 +108,7 @@ sweeps:   # one field of the plant's vehicle stepped through values; the control
     field: imu.vibration_accel_m_s2
     unit: m/s^2
     seeds: [1, 2, 3]
-    values: [0.0, 3.0, 6.0, 12.0]   # 6: the realistic profile's (hover VIBE ~10 m/s^2)
+    values: [0.0, 3.0, 6.0, 12.0, 19.0]   # 6: the realistic profile's (hover VIBE ~10 m/s^2); 19: +-30 m/s^2
     extra:
       - {label: no gyro vibration, field: imu.vibration_gyro_rad_s, value: 0.0}
       - {label: ideal supply (no pack), field: battery.cells, value: 0.0}

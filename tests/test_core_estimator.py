@@ -59,9 +59,9 @@ def test_level_accel_at_rest_keeps_a_level_estimate_level():
 
 
 def test_level_accel_at_rest_pulls_a_tilted_estimate_back_to_level():
-    est = Estimator(GAINS)  # default gains: 0.2 1/s after a 1 s fade-in
+    est = Estimator(GAINS)  # default gains: 0.2 1/s after a 1 s fade-in, the bias integral within 1 deg
     est.reset_attitude(q_from_euler(math.radians(10.0), 0.0, 0.3))
-    for _ in range(round(30.0 / DT_S)):
+    for _ in range(round(45.0 / DT_S)):  # (the integral's slow tail: 0.11 deg left after 30 s)
         est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, None, DT_S)
     assert tilt_rad(est.q) < math.radians(0.1)
     assert q_to_euler(est.q)[2] == pytest.approx(0.3, abs=1e-3)  # tilt correction leaves yaw alone

@@ -6,6 +6,7 @@ Exit status is the contract: 0 done, 2 bad flags (argparse), 3 no vehicle,
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import time
@@ -88,7 +89,9 @@ def test_status_of_a_running_vehicle_exits_0_and_shows_its_state(vehicle: Vehicl
     assert (f["armed"], f["landed"]) == ("no", "ON_GROUND")
     # The realistic vehicle's barometer has 5 cm of noise: at rest the altitude estimate is within a few cm.
     assert f["altitude"].endswith(" m") and abs(float(f["altitude"][:-2])) < 0.05, f["altitude"]
-    assert f["attitude"].startswith("roll +0.0 pitch +0.0")
+    # Level within the realistic IMU's noise (the printout has 0.1 deg steps).
+    m = re.match(r"roll ([+-]\d+\.\d) pitch ([+-]\d+\.\d)", f["attitude"])
+    assert m and abs(float(m[1])) <= 0.3 and abs(float(m[2])) <= 0.3, f["attitude"]
 
 
 def test_status_without_a_vehicle_exits_3_within_the_timeout() -> None:

@@ -30,6 +30,13 @@ accelerometer sees gravity alone):
   ``reset_attitude`` (an airborne start: a vehicle that aligned on the ground
   and flew since) marks it aligned.
 
+Gyro bias: the Mahony integral term. A thrust-only accelerometer reads "level" in any steady hover, so in
+flight the proportional correction holds the estimate level whatever the truth, and a gyro bias b, which
+the rate loop zeroes with the rest of the gyro, turns the vehicle at -b unseen (0.2 deg/s on the realistic
+vehicle after a minute's bias walk). The correction's steady value is exactly that bias, so its integral
+(``bias_gain_1_s2``; ``rest_bias_gain_1_s2`` with the motors off, where the gyro reads the bias alone) is
+the estimate ``gyro_bias_rad_s``, taken off the gyro here and, by the flight core, off the rate loop's.
+
 Vertical: z (NED, m, positive down) and vz from the accelerometer rotated to
 NED, corrected by barometric altitude with a second-order complementary
 filter; used for altitude hold and the flip's recovery.
@@ -53,6 +60,9 @@ class EstimatorGains:
     accel_cutoff_hz: float  # the tilt correction's accel low-pass (PX4 IMU_ACCEL_CUTOFF); 0: off
     align_window_s: float  # initial tilt from the mean accel over this long at rest
     rest_gain_1_s: float  # tilt correction bandwidth with the motors off, no fade-in
+    bias_gain_1_s2: float  # gyro bias: the correction's integral gain in flight (Mahony's k_i)
+    rest_bias_gain_1_s2: float  # ... with the motors off
+    gyro_bias_max_rad_s: float  # the bias estimate's bound
     align_tol_rad: float  # aligned: filtered accel within this of the estimate's up ...
     align_hold_s: float  # ... for this long
     baro_pos_gain_1_s: float  # complementary filter: position
@@ -60,11 +70,14 @@ class EstimatorGains:
     gravity_m_s2: float
 
 
+_BIAS_ERR_MAX2 = math.sin(math.radians(1.0)) ** 2  # the bias integrates while the tilt error is below 1 deg
+
+
 class Estimator:
     __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
                  "_trusted_s", "_last_baro_m", "_aligning", "_align_s", "_align_n", "_align_sum", "_filt_dt",
                  "_b0", "_a1", "_a2", "_coefs", "_filt", "tilt_aligned", "_agree_s", "_align_tol_sin2", "_err",
-                 "_err_alpha")
+                 "_err_alpha", "gyro_bias_rad_s")
 
     def __init__(self, gains: EstimatorGains) -> None:
         self.gains = gains
@@ -92,6 +105,7 @@ class Estimator:
         self._agree_s = 0.0
         self._err: Vec3 | None = None  # m x p smoothed over align_hold_s (the check's, at rest only)
         self._err_alpha = 1.0
+        self.gyro_bias_rad_s: Vec3 = (0.0, 0.0, 0.0)  # the integral term; subtracted from the gyro
         s_tol = math.sin(min(gains.align_tol_rad, 0.5 * math.pi))
         self._align_tol_sin2 = s_tol * s_tol
 
@@ -176,7 +190,8 @@ class Estimator:
         gx, gy, gz = gyro_rad_s
         ox, oy, oz = self._prev_gyro if self._prev_gyro is not None else gyro_rad_s
         self._prev_gyro = gyro_rad_s
-        wx, wy, wz = 0.5 * (ox + gx), 0.5 * (oy + gy), 0.5 * (oz + gz)
+        bx, by, bz = self.gyro_bias_rad_s
+        wx, wy, wz = 0.5 * (ox + gx) - bx, 0.5 * (oy + gy) - by, 0.5 * (oz + gz) - bz
         ax, ay, az = accel_m_s2
         if self._aligning:
             self._align_step(accel_m_s2, motors_off, dt_s)
@@ -237,6 +252,16 @@ class Estimator:
                 ramp = self._trusted_s / fade if fade > 0.0 else 1.0
                 k = g.accel_gain_1_s * (ramp if ramp < 1.0 else 1.0)
             wx, wy, wz = wx + k * ex, wy + k * ey, wz + k * ez
+            # The integral term: the correction's steady part is the gyro bias (module docstring). Not while
+            # the error is large (an alignment, a recovery): that is attitude, and winding it into the bias
+            # would turn the vehicle for seconds after.
+            if ex * ex + ey * ey + ez * ez < _BIAS_ERR_MAX2:
+                ki = (g.rest_bias_gain_1_s2 if motors_off else g.bias_gain_1_s2) * dt_s
+                lim = g.gyro_bias_max_rad_s
+                bx, by, bz = bx - ki * ex, by - ki * ey, bz - ki * ez
+                self.gyro_bias_rad_s = (lim if bx > lim else (-lim if bx < -lim else bx),
+                                        lim if by > lim else (-lim if by < -lim else by),
+                                        lim if bz > lim else (-lim if bz < -lim else bz))
         else:
             if not trusted:
                 self._trusted_s = 0.0

@@ -145,7 +145,7 @@ ADRC_FIELDS: dict[str, FieldSpec] = {
     "motor_tau_s": _fs("ADRC_MOTOR_TAU"),
     "motor_delay_steps": FieldSpec(0, 0, 10, "samples", "modelled command delay"),
     "motor_lead_tau_s": FieldSpec(0.012, 0.0, 1.0, "s", "rotor lag after lead compensation (MOT_LEAD_EN); null: none"),
-    "estimate_lag": _fs("ADRC_LAG_EST"),
+    "estimate_lag": FieldSpec(True, doc="estimate the rotor lag in flight (ADRC_LAG_EST)"),
 }
 GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     "cutoff_hz": _fs("IMU_GYRO_CUTOFF"),
@@ -201,6 +201,13 @@ ESTIMATOR_FIELDS: dict[str, FieldSpec] = {
     "align_window_s": FieldSpec(0.2, 0.0, 10.0, "s", "initial tilt: mean accel over this long at rest"),
     "rest_gain_1_s": FieldSpec(10.0, 0.0, 100.0, "1/s", "tilt correction bandwidth with the motors off (fast "
                                "alignment on the ground), no fade-in"),
+    # In flight k_i 0.05 with k_p 0.2 (damping 0.45): a realistic-profile hover's estimate is 0.43 deg off after
+    # 9 s against 0.86 without (the bias walk; a hover's tilt is otherwise unobservable, estimator.py); at
+    # rest a 4 s time constant on a gyro that reads the bias alone.
+    "bias_gain_1_s2": FieldSpec(0.05, 0.0, 10.0, "1/s^2", "gyro bias: the tilt correction's integral gain in "
+                                "flight (Mahony k_i)"),
+    "rest_bias_gain_1_s2": FieldSpec(2.5, 0.0, 100.0, "1/s^2", "gyro bias: the integral gain with the motors off"),
+    "gyro_bias_max_rad_s": FieldSpec(0.1, 0.0, 1.0, "rad/s", "bound on the gyro bias estimate (5.7 deg/s)"),
     "align_tol_rad": FieldSpec(math.radians(1.0), 0.0, 1.0, "rad", "aligned: filtered accel within this of "
                                "the estimate's up ..."),
     "align_hold_s": FieldSpec(0.1, 0.0, 10.0, "s", "... for this long, motors off"),

@@ -32,17 +32,15 @@ maneuver:
   top_s: 0.283          # the paper's T3 - T2: integrates to 12.558 rad
   hover_s: 0.417
   settle_s: 0.9
-# A realistic, lagged flip on a vehicle the controller only knows nominally:
-# looser than the idealised lag scenario (2.0 / 0.5 / 1.0 / 0.5 / 1.0). An
-# airborne start tilted by half a degree is invisible to the accelerometer (it
-# reads thrust only), so the initial tilt stays in the attitude error one for
-# one: the settled limit leaves room for it. Altitude lost is measured from
-# the rotation's start (T1) to the lowest point until T4 + 1 s.
+# Issue 13's tight criteria, on a realistic vehicle the controller only knows nominally. The airborne
+# start's estimator begins at the true attitude (a vehicle found hovering aligned on the ground and flew
+# since: sitl/eval/offline.py), so the initial tilt is no longer an error the settled limit must hold.
+# Altitude lost is measured from the rotation's start (T1) to the lowest point until T4 + 1 s.
 criteria:
-  peak_rate_error_rad_s: 3.0    # 12 % of w_max
-  rms_rate_error_rad_s: 0.8
-  attitude_error_deg_end: 5.0
-  attitude_error_deg_settled: 3.0
+  peak_rate_error_rad_s: 2.5    # ~10 % of w_max
+  rms_rate_error_rad_s: 0.6
+  attitude_error_deg_end: 1.5
+  attitude_error_deg_settled: 1.0
   altitude_lost_m: 1.0
 campaign:
   mass_scale: [0.9, 1.1]

@@ -3,9 +3,10 @@ description: >
   The paper's sec 4.2 double flip (eq 14, the paper's times, w_max 26 rad/s)
   on the realistic vehicle (config/vehicle.yaml: motor torque limit, braking
   ESC, battery sag, vibration, IMU noise, filter, aliasing and range, ESC
-  telemetry), flown by today's controller and defaults, which model the
-  25 ms rotor lag and nothing else. No criteria: the evaluation shows what it
-  does, the next issue makes it hold up.
+  telemetry), flown by the shipped defaults, which are tuned on it; the
+  controller is told the nominal 25 ms rotor lag. tests/test_realistic_flight.py
+  holds it to peak 2.5 rad/s, RMS 0.5 (0.35 with ESC telemetry), end 1.5 deg,
+  settled 1 deg and altitude lost 1 m on seeds 1-3.
 duration_s: 3.0
 seed: 1
 vehicle: ../vehicle.yaml   # the realistic profile (every scenario's default, named for the reader)

@@ -20,7 +20,7 @@ from sitl.eval.matrix import Cell, MatrixFile, MatrixResult, configured, load_ma
 from sitl.eval.offline import OfflineResult, run_offline
 from sitl.eval.report import write_report
 from sitl.eval.scenario import Scenario, load_scenario
-from sitl.eval.sweep import SweepResult, SweepRow, plant_at, points
+from sitl.eval.sweep import SweepResult, SweepRow, entry_base, points, scenario_at
 from sitl.eval.sweep import draw as draw_sweep
 from sitl.paths import CONFIG, OUT
 
@@ -51,9 +51,10 @@ def run_sweeps(matrix: MatrixFile, base: Path) -> list[SweepResult]:
     out = []
     for entry in matrix.sweeps:
         scn = load_scenario(base / entry.scenario)
+        fixed = entry_base(entry, scn)
         rows = []
         for label, value, field, set_to in points(entry):
-            at = plant_at(scn, field, set_to)
+            at = scenario_at(fixed, field, set_to)
             log.info("sweep %s: %s = %g (%s)", entry.name, field, set_to, label)
             flown = {c: [run_offline(configured(at, by_name[c]), by_name[c].kind, seed=seed) for seed in entry.seeds]
                      for c in entry.controllers}

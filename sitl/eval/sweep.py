@@ -24,15 +24,18 @@ from typing import Any
 
 from autopilot.config.schema import ConfigError, from_mapping, spec
 from autopilot.core.vehicle import Vehicle
+from autopilot.params.controller import ControllerConfig
 from autopilot.params.defs import VEHICLE_FIELDS
 from sitl.eval.offline import OfflineResult
 from sitl.eval.scenario import Scenario
+
+CONTROLLER_PREFIX = "controller."
 
 
 @dataclass(frozen=True)
 class SweepPoint:
     label: str = spec(doc="what the report calls the point, e.g. no torque limit")
-    field: str = spec(doc="vehicle field path, e.g. motor.kv_rpm_v")
+    field: str = spec(doc="vehicle field path, e.g. motor.kv_rpm_v, or controller.<path> for the controller's")
     value: float = spec(lo=-1e9, hi=1e9, doc="its value at this point")
 
 
@@ -48,6 +51,8 @@ class SweepEntry:
     controllers: tuple[str, ...] = spec(("adrc", "pid"), doc="matrix controller names flown at every point")
     seeds: tuple[int, ...] = spec((1,), lo=0, hi=2**31 - 1,
                                   doc="sensor seeds: every point flown once per seed, the table shows the median")
+    fixed: tuple[SweepPoint, ...] = spec((), doc="fields set at every point first (e.g. the noise level of an "
+                                             "observer-bandwidth sweep)")
 
 
 @dataclass(frozen=True)
@@ -108,11 +113,41 @@ def check(entry: SweepEntry, scn: Scenario, controllers: Sequence[str]) -> None:
     for name in entry.controllers:
         if name not in controllers:
             raise ConfigError(f"sweeps.{entry.name}: controller {name!r} is not one of {', '.join(controllers)}")
-    for label, _, field, value in points(entry):
+    for label, _, field, value in [*points(entry), *((p.label, 0.0, p.field, p.value) for p in entry.fixed)]:
         try:
-            vehicle_with(scn.vehicle, field, value)
+            scenario_at(scn, field, value)
         except ConfigError as exc:
             raise ConfigError(f"sweeps.{entry.name}: point {label}: {exc}") from None
+
+
+def controller_with(cfg: ControllerConfig, path: str, value: float) -> ControllerConfig:
+    """``cfg`` with the field at ``path`` (dotted, as in the controller file) set, validated by its schema."""
+    data = _as_mapping(cfg)
+    node, keys = data, path.split(".")
+    for key in keys[:-1]:
+        if not isinstance(node.get(key), dict):
+            raise ConfigError(f"controller.{path}: {key!r} is not a section of the controller file")
+        node = node[key]
+    if keys[-1] not in node or isinstance(node[keys[-1]], dict):
+        raise ConfigError(f"controller.{path}: not a field of the controller file")
+    old = node[keys[-1]]
+    node[keys[-1]] = int(value) if isinstance(old, int) and not isinstance(old, bool) else value
+    return from_mapping(ControllerConfig, data)
+
+
+def scenario_at(scn: Scenario, field: str, value: float) -> Scenario:
+    """``plant_at``, or for ``controller.<path>`` the controller's config (the plant untouched)."""
+    if field.startswith(CONTROLLER_PREFIX):
+        return dataclasses.replace(scn, controller=controller_with(scn.controller, field[len(CONTROLLER_PREFIX):],
+                                                                   value))
+    return plant_at(scn, field, value)
+
+
+def entry_base(entry: SweepEntry, scn: Scenario) -> Scenario:
+    """The scenario with the sweep's ``fixed`` fields set."""
+    for p in entry.fixed:
+        scn = scenario_at(scn, p.field, p.value)
+    return scn
 
 
 def plant_at(scn: Scenario, field: str, value: float) -> Scenario:
