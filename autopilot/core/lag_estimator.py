@@ -145,6 +145,8 @@ class LagEstimator:
 RPM_FIT_MEMORY_S = 0.5  # the rotor-speed fit's averaging time
 RPM_FIT_STEP_MAX = 0.1  # speed-fraction gap between command and rotor above which a step may be torque-limited
 RPM_FIT_CHANGE = 0.05  # the fitted lag replaces the model's once it differs by this fraction
+RPM_FIT_EXCITATION = 1e-3  # least unexplained speed spread (fractions^2, summed over the fit's memory)
+RPM_FIT_TAU_S = (0.005, 0.15)  # a fitted lag outside this is not a hobby rotor's: ignored
 RPM_FIT_EVERY = 8  # one step in this many enters the fit: a lag moves over seconds, and the fit costs
 # as much as a quarter of a control step
 
@@ -204,8 +206,13 @@ class RotorLagFit:
         s[0], s[1], s[2], s[3], s[4] = suu, sur, srr, sud, srd
         # Normal equations of dr = a u - b r: [suu -sur; -sur srr] (a, b) = (sud, -srd).
         det = suu * srr - sur * sur
-        if det > 1e-6 * (suu * srr + 1e-12):
+        # Only an excited fit counts: det / suu is the spread of the rotors' speeds that their commands do
+        # not explain, what b is read from. In a steady hover it is the reports' quantisation, and b from
+        # it anything (a 180 s lag once: the lead then drove the commands bang-bang).
+        if suu > 0.0 and det > RPM_FIT_EXCITATION * suu:
             b = (suu * -srd + sur * sud) / det
             if 0.0 < b < 1.0:
-                self.tau_s = -dt_s / math.log(1.0 - b)
+                tau = -dt_s / math.log(1.0 - b)
+                if RPM_FIT_TAU_S[0] <= tau <= RPM_FIT_TAU_S[1]:
+                    self.tau_s = tau
         return self.tau_s
