@@ -83,7 +83,7 @@ class Eso:
     """Three decoupled observers (roll, pitch, yaw) in plain floats."""
 
     __slots__ = ("_inertia", "_inv_j", "_gains", "_l", "_dt_s", "rate_hat", "_zs", "_zds", "_tau_input",
-                 "_horizon_s", "zeta_hat_nm", "_gain_cache", "rate_ahead_rad_s")
+                 "_horizon_s", "zeta_hat_nm", "_gain_cache", "rate_ahead_rad_s", "predicts_rate")
 
     def __init__(self, inertia_kg_m2: Vec3, gains: EsoGains) -> None:
         if gains.order not in (2, 3):
@@ -100,6 +100,7 @@ class Eso:
         self.rate_hat: Vec3 = ZERO3
         # The rate measurement_delay_s ahead after each update (gains with a delay; else not kept).
         self.rate_ahead_rad_s: Vec3 = ZERO3
+        self.predicts_rate = gains.measurement_delay_s > 0.0
         self._zs = [0.0, 0.0, 0.0]  # zeta / J, rad/s^2
         self._zds = [0.0, 0.0, 0.0]  # d/dt (zeta / J), rad/s^3 (order 3)
         self._tau_input: Vec3 = ZERO3
@@ -135,6 +136,7 @@ class Eso:
         if gains.order == 2:
             self._zds = [0.0, 0.0, 0.0]
         self._gains = gains
+        self.predicts_rate = gains.measurement_delay_s > 0.0
         self._gain_cache = {}
         self._dt_s = -1.0
 
@@ -205,8 +207,8 @@ class Eso:
             self.reset(rate_meas_rad_s if math.isfinite(mx + my + mz) else ZERO3)
             return self.zeta_for_control_nm()
         self.rate_hat = (nx, ny, nz)
-        d = self._gains.measurement_delay_s
-        if d > 0.0:  # ``rate_ahead(d)`` written out from the values at hand
+        if self.predicts_rate:  # ``rate_ahead(d)`` written out from the values at hand
+            d = self._gains.measurement_delay_s
             self.rate_ahead_rad_s = (nx + d * (tx * ix + z0), ny + d * (ty * iy + z1), nz + d * (tz * iz + z2))
         zs[0], zs[1], zs[2] = z0, z1, z2
         zds[0], zds[1], zds[2] = d0, d1, d2

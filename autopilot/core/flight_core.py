@@ -204,8 +204,7 @@ class FlightCore:
         rotors = imu.rotor_speed_rad_s
         if rotors is not None:
             self._rotor_report(rotors, dt_s)
-        b = est.gyro_bias_rad_s  # the rate loop's gyro without the estimated bias (estimator.py)
-        g_f = filters.gyro((g[0] - b[0], g[1] - b[1], g[2] - b[2]), dt_s)
+        g_f = filters.gyro(g, dt_s, est.gyro_bias_rad_s)  # the rate loop's gyro without the estimated bias
         lag_est = self._lag_est
         if lag_est is not None:
             if dt_s != self._lag_dt_s:

@@ -184,14 +184,18 @@ class GyroFilter:
                 cp, c = c, 2.0 * c1 * c - cp
         return
 
-    def gyro(self, gyro_rad_s: Vec3, dt_s: float) -> Vec3:
-        """One filtered gyro sample."""
+    def gyro(self, gyro_rad_s: Vec3, dt_s: float, bias_rad_s: Vec3 = (0.0, 0.0, 0.0)) -> Vec3:
+        """One filtered gyro sample, ``bias_rad_s`` (the estimator's) taken off first."""
         if dt_s != self._dt_s:
             self.retune(dt_s)
         if self._pending is not None:
             self.prime(self._pending, (0.0, 0.0, 0.0))
             self._pending = None
-        y0, y1, y2 = x0, x1, x2 = gyro_rad_s
+        g0, g1, g2 = gyro_rad_s
+        b0, b1, b2 = bias_rad_s
+        y0 = x0 = g0 - b0
+        y1 = x1 = g1 - b1
+        y2 = x2 = g2 - b2
         # Direct form I, state (x[n-1], x[n-2], y[n-1], y[n-2]) per axis: new coefficients (dt changed) act on
         # past samples, where the transposed form's state would jump by their products.
         if self._lp_on:

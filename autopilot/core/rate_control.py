@@ -73,7 +73,7 @@ class AdrcRateController:
         eso = self.eso
         zeta = eso.update(inp.rate_rad_s, dt_s)
         # Behind a gyro filter the law acts on the rate the observer predicts across the filter's delay.
-        rate = eso.rate_ahead_rad_s if eso.gains.measurement_delay_s > 0.0 else inp.rate_rad_s
+        rate = eso.rate_ahead_rad_s if eso.predicts_rate else inp.rate_rad_s
         return adrc_torque(inp.q, rate, inp.q_d, inp.rate_d_rad_s, inp.rate_d_dot_rad_s2,
                            zeta, self.inertia_kg_m2, self.torque_max_nm, self.gains)
 
