@@ -242,6 +242,7 @@ class Commander:
         if self.armed and self.mode == FlightMode.OFFBOARD:
             self._failsafes.check_offboard(self, wall_t_s)  # per step: detection within one control period
         if self.armed:
+            self._flips.modelled_lag_s = self.core.modelled_lag_s  # for a flip's feed-forward preview
             self._flips.poll_queue(self.mode, self.core.estimator, self._holds.z_hold_m, self._home_z, cfg, dt)
             self._armed_s += dt
             if self._flips.land_due(self.mode, self._mode_t_s):

@@ -21,7 +21,7 @@ from autopilot.commander.types import ACCEPTED, CmdResult
 from autopilot.core.estimator import Estimator
 from autopilot.core.flight_core import Setpoint
 from autopilot.core.flip import FlipPhase, FlipSpec
-from autopilot.core.flip_runner import FlipRefused, FlipRunner, check_flip_start
+from autopilot.core.flip_runner import FlipRefused, FlipRunner, check_flip_start, ff_preview_s
 from autopilot.core.frames import norm, tilt_rad
 from autopilot.identity.mav_enums import Result, Severity
 from autopilot.identity.px4_modes import FlightMode
@@ -63,6 +63,7 @@ class FlipSupervisor:
         self._phase: FlipPhase | None = None
         self._settle_s = 0.0
         self._queued: tuple[FlipSpec, bool] | None = None
+        self.modelled_lag_s = 0.0  # the flight core's motor-model lag, kept current by the commander
         self._wait_s = 0.0
         self._land_after = False
         self._land_at_s: float | None = None  # mode time at which to land after a completed flip
@@ -115,7 +116,9 @@ class FlipSupervisor:
         return ACCEPTED
 
     def _start(self, spec: FlipSpec, land_after: bool, est: Estimator, cfg: CommanderConfig) -> None:
-        self._runner = FlipRunner(spec, est.z_m, est.q, cfg.weight_n, cfg.flip_ff_preview_s)
+        # The preview for the rotors as the motor model has them now (a lag told, fitted or estimated).
+        self._runner = FlipRunner(spec, est.z_m, est.q, cfg.weight_n,
+                                  ff_preview_s(cfg.flip_ff_preview_s, self.modelled_lag_s))
         self._phase = None
         self._settle_s = 0.0
         self._land_after = land_after

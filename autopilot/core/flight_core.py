@@ -142,6 +142,11 @@ class FlightCore:
             self.motors.set_config(dataclasses.replace(self.motor_config, tau_s=self._lag_est.lag_s))
 
     @property
+    def modelled_lag_s(self) -> float:
+        """The rotor lag the motor model flies with now: the configured one, or the fitted or estimated one."""
+        return self.motors.cfg.tau_s
+
+    @property
     def estimated_lag_s(self) -> float | None:
         """The in-flight estimate of the rotor time constant (None: not estimating)."""
         return self._lag_est.lag_s if self._lag_est is not None else None
@@ -175,7 +180,10 @@ class FlightCore:
             self.motors.set_config(self.motor_config)
         motors = self.motors
         frac = motors.observe_rad_s(rotors)
-        if frac is not None and self.motor_config.estimate_lag and self._observer:
+        # Any controller: the lead and the torque-limit clip are the motor model's, and a model that takes
+        # lagging rotors for instant ones clips every command to a step's reach from the measured speed
+        # (the PID told of no lag tumbled, RMS 8.6 rad/s, with ESC telemetry on).
+        if frac is not None and self.motor_config.estimate_lag:
             tau = self._rpm_fit.update(frac, dt_s)
             now = motors.cfg.tau_s
             if tau is not None and abs(tau - now) > RPM_FIT_CHANGE * now:

@@ -17,7 +17,6 @@ from autopilot.commander.commander import Commander
 from autopilot.commander.config import CommanderConfig
 from autopilot.commander.modes import ModeLimits
 from autopilot.core.flight_core import FlightCore
-from autopilot.core.flip_runner import ff_preview_s
 from autopilot.core.gyro_filter import GyroFilterConfig
 from autopilot.core.pid import PidGains, PidRateController
 from autopilot.core.rate_control import AdrcRateController
@@ -88,7 +87,7 @@ def commander_config(reg: ParamRegistry, model: Vehicle, rate_hz: float) -> Comm
         flip_elevation_s=float(g("FLIP_ELEV_T")), flip_min_alt_m=float(g("FLIP_MIN_ALT")),
         flip_max_tilt_rad=math.radians(g("FLIP_MAX_TILT")), flip_thrust_frac=float(g("FLIP_THR_FRAC")),
         flip_thrust_elevation=float(g("FLIP_THR_ELEV")),
-        flip_ff_preview_s=ff_preview_s(float(g("FLIP_FF_PREVIEW")), float(g("ADRC_MOTOR_TAU"))),
+        flip_ff_preview_s=float(g("FLIP_FF_PREVIEW")),
         weight_n=weight, idle_thrust_n=defs.IDLE_THRUST_MG.default * weight, limits=lim)
 
 

@@ -120,7 +120,7 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
             k_last = k
             if flip_spec is not None and runner is None and t >= man.start_s - 1e-9:
                 runner = FlipRunner(flip_spec, core.estimator.z_m, core.estimator.q, weight,
-                                    ff_preview_s(scn.controller.flip_ff_preview_s, core.motor_config.tau_s))
+                                    ff_preview_s(scn.controller.flip_ff_preview_s, core.modelled_lag_s))
             phase = runner.setpoint(sp) if runner is not None else -1
             out = core.step(ImuInput(imu.gyro_rad_s, imu.accel_m_s2, imu.baro_alt_m, rotors), sp, dt_core)
             if runner is not None:
