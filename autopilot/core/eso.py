@@ -207,7 +207,7 @@ class Eso:
             self.reset(rate_meas_rad_s if math.isfinite(mx + my + mz) else ZERO3)
             return self.zeta_for_control_nm()
         self.rate_hat = (nx, ny, nz)
-        if self.predicts_rate:  # ``rate_ahead(d)`` written out from the values at hand
+        if self.predicts_rate:  # the rate measurement_delay_s ahead on the model, with this step's input
             d = self._gains.measurement_delay_s
             self.rate_ahead_rad_s = (nx + d * (tx * ix + z0), ny + d * (ty * iy + z1), nz + d * (tz * iz + z2))
         zs[0], zs[1], zs[2] = z0, z1, z2
@@ -216,14 +216,6 @@ class Eso:
         self.zeta_hat_nm = (z0 * jx, z1 * jy, z2 * jz)
         k = self._horizon_s
         return ((z0 + k * d0) * jx, (z1 + k * d1) * jy, (z2 + k * d2) * jz)
-
-    def rate_ahead(self, h_s: float) -> Vec3:
-        """The rate estimate ``h_s`` ahead on the model, J dw/dt = tau + zeta, with the last input torque."""
-        wx, wy, wz = self.rate_hat
-        tx, ty, tz = self._tau_input
-        ix, iy, iz = self._inv_j
-        zs = self._zs
-        return (wx + h_s * (tx * ix + zs[0]), wy + h_s * (ty * iy + zs[1]), wz + h_s * (tz * iz + zs[2]))
 
     def push_delivered(self, torque_nm: Vec3) -> None:
         """Record the torque that will act over the coming interval (input to the next update)."""

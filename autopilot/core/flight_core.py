@@ -133,8 +133,9 @@ class FlightCore:
         self._arm_lag_estimate()
 
     def _arm_lag_estimate(self) -> None:
-        """Estimate the rotor lag in flight when the controller is told none (autopilot/core/lag_estimator.py);
-        ESC telemetry, once it reports, makes it needless (the model then follows the measured rotors)."""
+        """Estimate the rotor lag in flight from torque and rate (autopilot/core/lag_estimator.py), starting from
+        the configured lag (or a hobby rotor's, told none); ESC telemetry, once it reports, replaces it (the
+        model then follows the measured rotors and fits their lag)."""
         want = self.motor_config.estimate_lag and self._observer
         self._lag_est = LagEstimator(self.vehicle.inertia_kg_m2, self.motor_config.tau_s) if want else None
         self._lag_dt_s = -1.0
@@ -145,11 +146,6 @@ class FlightCore:
     def modelled_lag_s(self) -> float:
         """The rotor lag the motor model flies with now: the configured one, or the fitted or estimated one."""
         return self.motors.cfg.tau_s
-
-    @property
-    def estimated_lag_s(self) -> float | None:
-        """The in-flight estimate of the rotor time constant (None: not estimating)."""
-        return self._lag_est.lag_s if self._lag_est is not None else None
 
     def set_gyro_filter(self, cfg: GyroFilterConfig) -> None:
         """New gyro filters; a change restarts them settled at the last gyro sample."""

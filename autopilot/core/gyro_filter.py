@@ -18,7 +18,7 @@ estimate of the same size as the motors' torque. Per axis, in this order:
    the same for f and its alias: the notch sits where the tone lands. Yaw
    has the low-pass alone: its rate loop runs at half the roll/pitch
    bandwidth (autopilot/core/motor_model.py, item 3), so the low-pass's
-   lag costs it less, and the notches are a third of a control step's cost.
+   lag costs it less, and each axis of notches is ~4 % of a control step.
 
 The filters delay what the controller sees. ``torque`` passes the rate
 controller's torque through a second copy of the low-pass, so an observer

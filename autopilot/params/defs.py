@@ -153,7 +153,7 @@ GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     "notch_bw_hz": _fs("IMU_GYRO_NF0_BW"),
     # Off by default, as PX4 ships IMU_GYRO_DNF_EN: on the realistic vehicle the 25 Hz low-pass leaves them
     # nothing to do (paper flip RMS the same with and without, at the profile's vibration and at twice it)
-    # and they cost a fifth of a control step.
+    # and they add about 8 % to a control step.
     "rpm_harmonics": FieldSpec(0, 0, 4, "harmonics", "rotor-speed notches per rotor (IMU_GYRO_DNF_HMC when "
                                "IMU_GYRO_DNF_EN is 1; 0: off)"),
     "rpm_bw_hz": _fs("IMU_GYRO_DNF_BW"),

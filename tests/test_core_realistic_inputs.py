@@ -1,0 +1,119 @@
+"""The flight core's realistic-vehicle inputs against worked values: pure, no sockets.
+
+The motor model's torque-limited reach and its following of ESC-reported speeds
+(autopilot/core/motor_model.py items 4 and 5), the rotor-lag fit to the reports and the multiple-model lag
+estimate from torque and rate (autopilot/core/lag_estimator.py), the ESC_STATUS decoder
+(autopilot/mavlink/codec.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from autopilot.core.gyro_filter import lowpass_coefficients
+from autopilot.core.lag_estimator import LagEstimator, RotorLagFit
+from autopilot.core.motor_model import MotorModel, MotorModelConfig
+from autopilot.mavlink.codec import decode_esc_status
+from sitl.server.hil_messages import HilCodec
+
+DT_S = 0.002
+W_MAX = 1000.0
+J_R = 2.0e-5
+Q_MAX = 0.2  # N m
+K_DRAG = 0.016 * 8.0e-6  # k_m k_f
+T_MAX_N = 8.0
+
+
+def limited(tau_s: float = 0.025, lead: float | None = 0.0, brake: bool = True, rpm_delay: int = 1) -> MotorModel:
+    cfg = MotorModelConfig(tau_s=tau_s, delay_steps=0, lead_tau_s=lead, rotor_inertia_kg_m2=J_R,
+                           rotor_speed_max_rad_s=W_MAX, torque_coef_m=0.016, yaw_filter_scale=2.0,
+                           motor_torque_max_nm=Q_MAX, drag_torque_coef=K_DRAG, esc_brake=brake,
+                           rpm_delay_steps=rpm_delay)
+    return MotorModel(cfg, T_MAX_N)
+
+
+def test_a_led_step_asks_for_no_more_than_the_motor_torque_can_drive() -> None:
+    model = limited()
+    model.reset((0.5, 0.5, 0.5, 0.5))
+    cmd, _, _ = model.command((1.0, 0.5, 0.0, 0.5), DT_S)
+    a = 1.0 - math.exp(-DT_S / 0.025)
+    drag = K_DRAG * W_MAX * DT_S / J_R * 0.25  # k_drag Omega^2 dt / J_r, as a fraction, at m = 0.5
+    up = Q_MAX * DT_S / (J_R * W_MAX)  # 0.02 of full speed per step at 0.2 N m
+    # Rotor 1 spins up at (Q_max - drag) / J_r, rotor 3 brakes at (Q_max + drag) / J_r: the command is the lag's
+    # command that reaches exactly there, not 1 and 0.
+    assert cmd[0] == pytest.approx(0.5 + (up - drag) / a, rel=1e-12)
+    assert cmd[2] == pytest.approx(0.5 - (up + drag) / a, rel=1e-12)
+    assert cmd[1] == 0.5 and cmd[3] == 0.5
+    lo, hi = model.plan(DT_S)[0]
+    n1 = 0.5 + up - drag  # the allocator's next bound: the reach from the model's new speed, not from 0.5
+    reach = n1 + up - K_DRAG * W_MAX * DT_S / J_R * n1 * n1
+    assert hi[0] == pytest.approx(T_MAX_N * min(reach, n1 * (1.0 - a) + a) ** 2, rel=1e-12)
+
+
+def test_without_braking_a_rotor_only_coasts_down_on_its_drag() -> None:
+    model = limited(brake=False)
+    model.reset((0.5, 0.5, 0.5, 0.5))
+    cmd, _, _ = model.command((0.5, 0.5, 0.0, 0.5), DT_S)
+    a = 1.0 - math.exp(-DT_S / 0.025)
+    assert cmd[2] == pytest.approx(0.5 - (K_DRAG * W_MAX * DT_S / J_R * 0.25) / a, rel=1e-12)
+
+
+def test_a_report_one_sample_old_moves_the_model_by_its_miss_of_what_the_model_said_then() -> None:
+    model = limited(lead=None)
+    model.reset((0.5, 0.5, 0.5, 0.5))
+    model.command((0.6, 0.6, 0.6, 0.6), DT_S)  # the model now says m1, having said 0.5 a step ago
+    a = 1.0 - math.exp(-DT_S / 0.025)
+    m1 = 0.5 + a * 0.1
+    frac = model.observe_rad_s((510.0, 500.0, 490.0, 500.0))  # the rotors were at these a step ago
+    assert frac == (0.51, 0.5, 0.49, 0.5)
+    # The model's own state (what it predicts the next step from): m1 moved by each report's miss of 0.5.
+    assert model._speed == pytest.approx((m1 + 0.01, m1, m1 - 0.01, m1), abs=1e-12)
+    assert model.observe_rad_s((math.nan, 0.0, 0.0, 0.0)) is None  # a non-finite report is ignored
+    assert model._speed == pytest.approx((m1 + 0.01, m1, m1 - 0.01, m1), abs=1e-12)
+
+
+@pytest.mark.parametrize("tau_s", [0.015, 0.05])
+def test_the_rpm_fit_finds_a_first_order_rotors_lag_and_ignores_a_steady_hover(tau_s: float) -> None:
+    fit = RotorLagFit(delay_steps=1)
+    a = 1.0 - math.exp(-DT_S / tau_s)
+    speed = [0.5] * 4
+    reports = []
+    for k in range(2000):
+        steady = k < 1000
+        cmd = tuple(0.5 if steady else 0.5 + 0.05 * math.sin(0.05 * k + i) for i in range(4))
+        reports.append(tuple(speed))  # the report of now is the speed a step ago (delay 1)
+        out = fit.update(reports[-2] if len(reports) > 1 else reports[-1], DT_S)
+        if steady:
+            assert out is None  # no excitation: no lag, however the quantisation falls
+        fit.push_command(cmd)  # type: ignore[arg-type]
+        speed = [s + a * (1.04 * c - s) for s, c in zip(speed, cmd)]  # a pack 4 % above nominal
+    assert fit.tau_s == pytest.approx(tau_s, rel=0.02)
+
+
+def test_the_multiple_model_estimate_picks_the_lag_the_rate_shows() -> None:
+    lp = lowpass_coefficients(25.0, 1.0 / DT_S)
+    j = (0.00653, 0.00653, 0.01)
+    est = LagEstimator(j, prior_s=0.025)
+    est.retune(DT_S, lp)
+    true_tau = 0.05
+    a = 1.0 - math.exp(-DT_S / true_tau)
+    acting, w, b0, b1, b2, a1, a2 = 0.0, 0.0, *lp
+    x1 = x2 = y1 = y2 = 0.0
+    for k in range(1500):
+        torque = 0.3 * math.copysign(1.0, math.sin(2.0 * math.pi * 3.0 * k * DT_S))  # 3 Hz square wave
+        w += DT_S * acting / j[1]
+        y = b0 * w + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2  # the gyro through the same low-pass
+        x2, x1, y2, y1 = x1, w, y1, y
+        est.update((0.0, y, 0.0))
+        est.push_torque((0.0, torque, 0.0))
+        acting += a * (torque - acting)
+    assert est.lag_s == pytest.approx(true_tau, abs=0.006)
+
+
+def test_esc_status_from_the_sitl_decodes_on_the_fast_path_and_garbage_does_not() -> None:
+    frame = HilCodec().esc_status(2_000_000, (5000, 0, 15000, 7))
+    assert decode_esc_status(frame) == (2_000_000, 0, (5000, 0, 15000, 7))
+    assert decode_esc_status(frame[:-1]) is None
+    assert decode_esc_status(frame[:-2] + bytes((frame[-2] ^ 1, frame[-1]))) is None
