@@ -8,6 +8,7 @@ estimate from torque and rate (autopilot/core/lag_estimator.py), the ESC_STATUS 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -61,17 +62,24 @@ def test_without_braking_a_rotor_only_coasts_down_on_its_drag() -> None:
 
 
 def test_a_report_one_sample_old_moves_the_model_by_its_miss_of_what_the_model_said_then() -> None:
-    model = limited(lead=None)
+    # No torque limit and the deadbeat lead: the allocator's lower bound is then T_max (m (1 - a))^2, which
+    # shows the model's speeds m.
+    model = limited(lead=0.0)
+    model = MotorModel(dataclasses.replace(model.cfg, motor_torque_max_nm=0.0), T_MAX_N)
     model.reset((0.5, 0.5, 0.5, 0.5))
-    model.command((0.6, 0.6, 0.6, 0.6), DT_S)  # the model now says m1, having said 0.5 a step ago
     a = 1.0 - math.exp(-DT_S / 0.025)
-    m1 = 0.5 + a * 0.1
+
+    def speeds() -> tuple[float, ...]:
+        return tuple(math.sqrt(lo / T_MAX_N) / (1.0 - a) for lo in model.plan(DT_S)[0][0])
+
+    model.command((0.5 + 0.1 / a, 0.5 + 0.1 / a, 0.5 + 0.1 / a, 0.5 + 0.1 / a), DT_S, lead=False)
+    m1 = 0.6  # the model says 0.6 now, having said 0.5 a step ago
+    assert speeds() == pytest.approx((m1,) * 4, abs=1e-12)
     frac = model.observe_rad_s((510.0, 500.0, 490.0, 500.0))  # the rotors were at these a step ago
     assert frac == (0.51, 0.5, 0.49, 0.5)
-    # The model's own state (what it predicts the next step from): m1 moved by each report's miss of 0.5.
-    assert model._speed == pytest.approx((m1 + 0.01, m1, m1 - 0.01, m1), abs=1e-12)
+    assert speeds() == pytest.approx((m1 + 0.01, m1, m1 - 0.01, m1), abs=1e-12)
     assert model.observe_rad_s((math.nan, 0.0, 0.0, 0.0)) is None  # a non-finite report is ignored
-    assert model._speed == pytest.approx((m1 + 0.01, m1, m1 - 0.01, m1), abs=1e-12)
+    assert speeds() == pytest.approx((m1 + 0.01, m1, m1 - 0.01, m1), abs=1e-12)
 
 
 @pytest.mark.parametrize("tau_s", [0.015, 0.05])

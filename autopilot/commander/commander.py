@@ -2,10 +2,9 @@
 
 Pure: every input arrives as a call with the times it needs (sensor time from HIL_SENSOR.time_usec
 for control and IMU timers, wall time for link timers so `--speed 0` runs do not trip them), every
-output is a return value or an event in ``events``. The daemon glue only translates MAVLink to these
-calls and back. What each mode flies (mode_flight), the flip's supervision (flip_supervisor), the link
-timers (input_watch), the failsafes (failsafes), the pre-arm checks (arming) and landed detection
-(touchdown) live in their own modules of autopilot/commander; this one decides what their findings do.
+output is a return value or an event in ``events``; the daemon glue translates MAVLink to these calls and
+back. Mode flying, flip supervision, link timers, failsafes, pre-arm checks and landed detection live in
+their own modules of autopilot/commander; this one decides what their findings do.
 """
 
 from __future__ import annotations

@@ -30,12 +30,12 @@ accelerometer sees gravity alone):
   ``reset_attitude`` (an airborne start: a vehicle that aligned on the ground
   and flew since) marks it aligned.
 
-Gyro bias: the Mahony integral term. A thrust-only accelerometer reads "level" in any steady hover, so in
-flight the proportional correction holds the estimate level whatever the truth, and a gyro bias b, which
-the rate loop zeroes with the rest of the gyro, turns the vehicle at -b unseen (0.2 deg/s on the realistic
-vehicle after a minute's bias walk). The correction's steady value is exactly that bias, so its integral
-(``bias_gain_1_s2``; ``rest_bias_gain_1_s2`` with the motors off, where the gyro reads the bias alone) is
-the estimate ``gyro_bias_rad_s``, taken off the gyro here and, by the flight core, off the rate loop's.
+Gyro bias: the Mahony integral term, ``gyro_bias_rad_s``, taken off the gyro here and, by the flight core,
+off the rate loop's. With the motors off the vehicle is still and the correction's steady part is the bias
+(``rest_bias_gain_1_s2``). In flight (``bias_gain_1_s2``, 0 by default) it is not: a thrust-only
+accelerometer reads "level" in any steady hover, so the correction sees the estimate's own tilt, which the
+rate loop holds level, and a bias that walks after take-off turns the vehicle unseen (about 0.15 deg/s on
+the realistic vehicle; the plant has no drag or GPS that would show it).
 
 Vertical: z (NED, m, positive down) and vz from the accelerometer rotated to
 NED, corrected by barometric altitude with a second-order complementary

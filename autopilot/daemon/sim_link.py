@@ -101,6 +101,11 @@ class SimStepper:
             if esc is not None and addr == self.peer:
                 self._on_esc_status(*esc)
                 self.link.accept_decoded(data)
+                # The first half of a sample (the SITL sends it just before the HIL_SENSOR): the plant is there.
+                # After our own stall it may be the first datagram read, and a watchdog tick can run before
+                # the HIL_SENSOR behind it is read.
+                self._peer_seen = now = self._clock()
+                self.cmd.on_imu_sample(now)
                 return
             self.link.parse(data)  # heartbeats, HIL_STATE_QUATERNION...: logged and counted, not used
             return

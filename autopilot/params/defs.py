@@ -201,10 +201,10 @@ ESTIMATOR_FIELDS: dict[str, FieldSpec] = {
     "align_window_s": FieldSpec(0.2, 0.0, 10.0, "s", "initial tilt: mean accel over this long at rest"),
     "rest_gain_1_s": FieldSpec(10.0, 0.0, 100.0, "1/s", "tilt correction bandwidth with the motors off (fast "
                                "alignment on the ground), no fade-in"),
-    # In flight k_i 0.05 with k_p 0.2 (damping 0.45): a realistic-profile hover's estimate is 0.43 deg off after
-    # 9 s against 0.86 without (the bias walk; a hover's tilt is otherwise unobservable, estimator.py); at
-    # rest a 4 s time constant on a gyro that reads the bias alone.
-    "bias_gain_1_s2": FieldSpec(0.05, 0.0, 10.0, "1/s^2", "gyro bias: the tilt correction's integral gain in "
+    # At rest a 4 s time constant on a gyro that reads the bias alone. In flight none: in a steady hover the
+    # correction sees only the estimate's own tilt, which the rate loop holds level, not the bias (estimator.py);
+    # 0.05-0.4 1/s^2 left a 15 s realistic hover 2.2-2.6 deg off where the estimate is, seed 1.
+    "bias_gain_1_s2": FieldSpec(0.0, 0.0, 10.0, "1/s^2", "gyro bias: the tilt correction's integral gain in "
                                 "flight (Mahony k_i)"),
     "rest_bias_gain_1_s2": FieldSpec(2.5, 0.0, 100.0, "1/s^2", "gyro bias: the integral gain with the motors off"),
     "gyro_bias_max_rad_s": FieldSpec(0.1, 0.0, 1.0, "rad/s", "bound on the gyro bias estimate (5.7 deg/s)"),
