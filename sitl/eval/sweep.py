@@ -81,17 +81,16 @@ def _as_mapping(obj: Any) -> Any:
         if dataclasses.is_dataclass(obj) else obj
 
 
-def vehicle_with(vehicle: Vehicle, path: str, value: float) -> Vehicle:
-    """``vehicle`` with the field at ``path`` (dotted, as in the vehicle file) set to ``value``, validated by
-    the vehicle file's own schema and bounds (autopilot.params.defs.VEHICLE_FIELDS)."""
-    data = _as_mapping(vehicle)
+def _set_path(data: dict[str, Any], path: str, value: float, label: str, what: str) -> None:
+    """Set the field at dotted ``path`` of the nested mapping ``data`` (a file's, ``what``) to ``value``: a
+    switch (bool) from 0 or 1, an int from a whole number, else the float; ``label`` names it in errors."""
     node, keys = data, path.split(".")
     for key in keys[:-1]:
         if not isinstance(node.get(key), dict):
-            raise ConfigError(f"{path}: {key!r} is not a section of the vehicle file")
+            raise ConfigError(f"{label}: {key!r} is not a section of the {what}")
         node = node[key]
     if keys[-1] not in node or isinstance(node[keys[-1]], dict):
-        raise ConfigError(f"{path}: not a field of the vehicle file")
+        raise ConfigError(f"{label}: not a field of the {what}")
     old = node[keys[-1]]
     if isinstance(old, bool) and value in (0.0, 1.0):  # a switch: 0 off, 1 on
         node[keys[-1]] = bool(value)
@@ -99,6 +98,13 @@ def vehicle_with(vehicle: Vehicle, path: str, value: float) -> Vehicle:
         node[keys[-1]] = int(value)
     else:
         node[keys[-1]] = value
+
+
+def vehicle_with(vehicle: Vehicle, path: str, value: float) -> Vehicle:
+    """``vehicle`` with the field at ``path`` (dotted, as in the vehicle file) set to ``value``, validated by
+    the vehicle file's own schema and bounds (autopilot.params.defs.VEHICLE_FIELDS)."""
+    data = _as_mapping(vehicle)
+    _set_path(data, path, value, path, "vehicle file")
     return from_mapping(Vehicle, data, fields=VEHICLE_FIELDS)
 
 
@@ -123,15 +129,7 @@ def check(entry: SweepEntry, scn: Scenario, controllers: Sequence[str]) -> None:
 def controller_with(cfg: ControllerConfig, path: str, value: float) -> ControllerConfig:
     """``cfg`` with the field at ``path`` (dotted, as in the controller file) set, validated by its schema."""
     data = _as_mapping(cfg)
-    node, keys = data, path.split(".")
-    for key in keys[:-1]:
-        if not isinstance(node.get(key), dict):
-            raise ConfigError(f"controller.{path}: {key!r} is not a section of the controller file")
-        node = node[key]
-    if keys[-1] not in node or isinstance(node[keys[-1]], dict):
-        raise ConfigError(f"controller.{path}: not a field of the controller file")
-    old = node[keys[-1]]
-    node[keys[-1]] = int(value) if isinstance(old, int) and not isinstance(old, bool) else value
+    _set_path(data, path, value, f"{CONTROLLER_PREFIX}{path}", "controller file")
     return from_mapping(ControllerConfig, data)
 
 
