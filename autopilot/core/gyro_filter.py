@@ -78,19 +78,18 @@ def lowpass_delay_s(cutoff_hz: float, sample_hz: float) -> float:
 class GyroFilter:
     """The chain for one gyro, and the low-pass's twin for the torque (module docstring)."""
 
-    __slots__ = ("cfg", "_fs", "_lp", "_g", "_t", "_nf", "_nf_s", "_b0_rpm", "_a2_rpm", "_c_min",
-                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_k_hz", "_pending", "_lp_on", "_nf_on", "_skip", "_cache")
+    __slots__ = ("cfg", "_lp", "_g", "_t", "_nf", "_nf_s", "_b0_rpm", "_a2_rpm", "_c_min",
+                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_pending", "_lp_on", "_nf_on", "_skip", "_cache")
 
     def __init__(self, cfg: GyroFilterConfig) -> None:
         self.cfg = cfg
         self._dt_s = -1.0
         self._pending: Vec3 | None = None
         self.delay_s = 0.0
-        self._fs = 0.0
         self._lp = self._nf = (1.0, 0.0, 0.0, 0.0, 0.0)
         self._lp_on = self._nf_on = False
         self._skip = True  # the first report moves the notches
-        self._b0_rpm = self._a2_rpm = self._c_min = self._k_hz = 0.0
+        self._b0_rpm = self._a2_rpm = self._c_min = 0.0
         z = (0.0,) * 12  # DF1 state per axis: x[n-1], x[n-2], y[n-1], y[n-2]
         self._g = self._t = self._nf_s = z
         self._cache: dict[float, Any] = {}  # dt -> the coefficients ``retune`` sets
@@ -118,13 +117,12 @@ class GyroFilter:
         """Coefficients for ``dt_s``, cached: a lossy link alternates between one and two sample periods."""
         hit = self._cache.get(dt_s)
         if hit is not None:
-            (self._fs, self._lp, self._lp_on, self.delay_s, self._nf, self._nf_on, self._b0_rpm, self._a2_rpm,
-             self._c_min, self._k_hz) = hit
+            (self._lp, self._lp_on, self.delay_s, self._nf, self._nf_on, self._b0_rpm, self._a2_rpm,
+             self._c_min) = hit
             self._dt_s = dt_s
             return
         fs = 1.0 / dt_s
         c = self.cfg
-        self._fs = fs
         self._lp = lowpass_coefficients(c.cutoff_hz, fs)
         self._lp_on = self._lp != (1.0, 0.0, 0.0, 0.0, 0.0)
         self.delay_s = lowpass_delay_s(c.cutoff_hz, fs)
@@ -140,12 +138,11 @@ class GyroFilter:
         self._b0_rpm = 1.0 / (1.0 + alpha)
         self._a2_rpm = (1.0 - alpha) * self._b0_rpm
         self._c_min = math.cos(TWO_PI * min(c.rpm_min_hz, 0.5 * fs) / fs)
-        self._k_hz = 1.0 / (TWO_PI * fs)  # rad/s of rotor speed -> cycles per sample
         self._dt_s = dt_s
         if len(self._cache) >= 16:
             self._cache.clear()  # dt all over the place: bounded memory, recompute
-        self._cache[dt_s] = (fs, self._lp, self._lp_on, self.delay_s, self._nf, self._nf_on, self._b0_rpm,
-                             self._a2_rpm, self._c_min, self._k_hz)
+        self._cache[dt_s] = (self._lp, self._lp_on, self.delay_s, self._nf, self._nf_on, self._b0_rpm,
+                             self._a2_rpm, self._c_min)
 
     @property
     def lowpass(self) -> tuple[float, float, float, float, float]:
@@ -157,11 +154,11 @@ class GyroFilter:
         at its torque limit moves ~2.5 Hz in a 2 ms step, a sixth of the notch's width."""
         hm = self.cfg.rpm_harmonics
         self._skip = not self._skip
-        if hm <= 0 or self._skip:
+        if hm <= 0 or self._skip or self._dt_s <= 0.0:  # (no sample filtered yet: no rate to place them at)
             return
         coef = self._rpm_coef
         c_min = self._c_min
-        k = TWO_PI * self._k_hz
+        k = self._dt_s  # a rotor at Omega rad/s turns Omega dt rad per sample: 2 pi f / fs
         if hm == 1:  # the fundamental only (the default): four cosines, no recurrence
             cos = math.cos
             w1, w2, w3, w4 = speed_rad_s
