@@ -143,6 +143,12 @@ class FlightCore:
             self.motors.set_config(dataclasses.replace(self.motor_config, tau_s=self._lag_est.lag_s))
 
     @property
+    def rate_loop_gyro_rad_s(self) -> Vec3:
+        """The body rate the rate loop flew the last step on: filtered, bias removed (PX4's
+        vehicle_angular_velocity; read by the daemon's ULog)."""
+        return self._rate_input.rate_rad_s
+
+    @property
     def modelled_lag_s(self) -> float:
         """The rotor lag the motor model flies with now: the configured one, or the fitted or estimated one."""
         return self.motors.cfg.tau_s
