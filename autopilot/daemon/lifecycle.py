@@ -25,16 +25,20 @@ import time
 from typing import Any
 
 from autopilot.commander.commander import Commander
+from autopilot.core.flight_core import CoreOutput
 from autopilot.daemon.config import DaemonConfig
 from autopilot.daemon.flight_log import FlightLog
 from autopilot.daemon.ground_dispatch import GroundDispatch
 from autopilot.daemon.ground_loop import GroundLoop
 from autopilot.daemon.ground_pump import GroundPump
 from autopilot.daemon.link_stats import link_stats, write_link_stats
-from autopilot.daemon.sim_link import SampleWaiting, SimStepper
+from autopilot.daemon.sim_link import Rotors, SampleWaiting, SimStepper
+from autopilot.daemon.ulog_recorder import UlogRecorder
+from autopilot.mavlink.codec import HilSensor
 from autopilot.mavlink.command_handler import COMPONENT_ID, SYSTEM_ID, GcsHandler
 from autopilot.mavlink.link import MavLink, UdpTransport, open_udp
 from autopilot.mavlink.param_protocol import ParamService
+from autopilot.mavlink.sensor_telemetry import SensorTelemetry, battery_from_plant
 from autopilot.mavlink.signing import SigningGate
 from autopilot.mavlink.telemetry import Schedule, TelemetryBuilder
 from autopilot.params import store
@@ -73,11 +77,13 @@ class Daemon:
         core = build_flight_core(self.params, cfg.controller, cfg.vehicle)
         self.commander = Commander(core, commander_config(self.params, cfg.vehicle, cfg.controller.rate_hz))
         self._applied_version = self.params.version
-        self.telemetry = TelemetryBuilder(self.commander, time.monotonic(), self.comm_counts)
+        self.sensors = SensorTelemetry()
+        self.telemetry = TelemetryBuilder(self.commander, time.monotonic(), self.comm_counts, self.sensors)
         self.handler = GcsHandler(self.commander, ParamService(self.params, SYSTEM_ID, COMPONENT_ID),
                                   self.telemetry, self._params_changed)
         self._save_wanted = asyncio.Event()
         self.flight_log = FlightLog(cfg.log_dir / "flight_record.csv")
+        self.ulog = UlogRecorder(cfg.log_dir, self.params, self.commander)
         self.links: dict[str, MavLink] = {
             name: MavLink(name, SYSTEM_ID, COMPONENT_ID, cfg.log_dir / f"{name}.tlog")
             for name in ("sim", "gcs", "api")}
@@ -99,7 +105,8 @@ class Daemon:
         self.dispatch = GroundDispatch(self.links, self.transports, self.gate, self.handler, self.schedules, self.pump,
                                        self.telemetry.heartbeat, self.broadcast, self.ground.wake)
         self.stepper = SimStepper(self.commander, self.links["sim"], self.flight_log, self.apply_params_if_changed,
-                                  self.ground.after_step, self.ground.take_behind)
+                                  self.ground.after_step, self.ground.take_behind, on_stepped=self._stepped,
+                                  on_message=self._sim_message)
 
     # -- glue -------------------------------------------------------------------
     def comm_counts(self) -> tuple[int, int]:
@@ -119,7 +126,27 @@ class Daemon:
         self._applied_version = self.params.version
         apply_param_changes(self.params, self.commander, self.cfg.controller, self.cfg.vehicle)
 
+    def _stepped(self, hs: HilSensor, out: CoreOutput, motors: Rotors, rotors: Rotors | None) -> None:
+        """After a step's answer went out: the vibration metric and the ULog."""
+        self.sensors.on_sample(hs.time_usec, hs.gyro, hs.acc, rotors)
+        self.ulog.record_step(hs, out, motors)
+
+    def _sim_message(self, msg: Any) -> None:
+        """The plant's other messages: its battery, if it models one."""
+        if msg.get_type() != "BATTERY_STATUS":
+            return
+        report = battery_from_plant(msg, self.sensors.time_usec)
+        if report is None:
+            self.links["sim"].reject("BATTERY_STATUS out of range")
+            return
+        self.sensors.battery = report
+        self.ulog.battery(report)
+
     def broadcast(self, msg: Any) -> None:
+        if msg.get_type() == "STATUSTEXT":  # every text said goes into the ULog too
+            text = msg.text
+            self.ulog.message(int(msg.severity), text.decode("ascii", "replace") if isinstance(text, bytes)
+                              else str(text))
         for name in ("gcs", "api"):
             tr = self.transports.get(name)
             if tr is not None:
@@ -148,6 +175,7 @@ class Daemon:
         for link in self.links.values():
             link.flush()
         self.flight_log.flush()
+        self.ulog.flush()
 
     # -- lifecycle --------------------------------------------------------------
     async def serve(self) -> int:
@@ -204,4 +232,5 @@ class Daemon:
         for link in self.links.values():
             link.close()
         self.flight_log.close()
+        self.ulog.close()
         log.info("autopilot stopped; logs in %s", log_dir)

@@ -19,10 +19,11 @@ import struct
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from autopilot.commander.commander import Commander
 from autopilot.core.atmosphere import isa_altitude_m
-from autopilot.core.flight_core import ImuInput
+from autopilot.core.flight_core import CoreOutput, ImuInput
 from autopilot.daemon.flight_log import FlightLog
 from autopilot.daemon.imu_watch import ImuWatch, Verdict
 from autopilot.daemon.step_timing import NO_WAIT, StepTimes
@@ -40,6 +41,9 @@ SIOCGSTAMPNS = 0x8907  # Linux: kernel receive time of the last datagram read fr
 ZERO_CONTROLS = (0.0,) * 16
 RAD_S_PER_RPM = 2.0 * math.pi / 60.0
 RPM_MAX = 200_000  # beyond any hobby motor (a 2212 at 16.8 V is ~15,000 rpm): a larger report is not a rotor
+Rotors = tuple[float, float, float, float]
+# After a step's answer is on the wire: (sample, output, motors sent, rotor rad/s of this sample or None).
+StepHook = Callable[[mavlink_fast.HilSensor, CoreOutput, Rotors, Rotors | None], None]
 
 
 def baro_altitude_m(hs: mavlink_fast.HilSensor) -> float | None:
@@ -67,11 +71,16 @@ class SampleWaiting:
 class SimStepper:
     """The plant's samples in, the actuator replies out. ``before_step`` applies pending parameter changes at
     the step boundary; ``after_step`` is the step's ground work; ``took_behind()`` says (once) whether this
-    step's sample waited for ground work to end. ``clock`` is the wall clock (monotonic) the link timers read."""
+    step's sample waited for ground work to end. ``clock`` is the wall clock (monotonic) the link timers read.
+    ``on_stepped`` gets each step once its answer is out (the ULog, the vibration metric); ``on_message`` each
+    other message the plant sends (its BATTERY_STATUS)."""
 
     def __init__(self, commander: Commander, link: MavLink, flight_log: FlightLog, before_step: Callable[[], None],
                  after_step: Callable[[], None], took_behind: Callable[[], bool],
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, on_stepped: StepHook | None = None,
+                 on_message: Callable[[Any], None] | None = None) -> None:
+        self._on_stepped = on_stepped
+        self._on_message = on_message
         self._clock = clock
         self._before_step = before_step
         self._after_step = after_step
@@ -107,7 +116,10 @@ class SimStepper:
                 self._peer_seen = now = self._clock()
                 self.cmd.on_imu_sample(now)
                 return
-            self.link.parse(data)  # heartbeats, HIL_STATE_QUATERNION...: logged and counted, not used
+            msgs = self.link.parse(data)  # heartbeats, HIL_STATE_QUATERNION...: logged and counted
+            if self._on_message is not None and addr == self.peer:
+                for m in msgs:
+                    self._on_message(m)
             return
         if addr != self.peer:
             # Only one plant drives the loop: a sample from anyone else is hostile or stale,
@@ -196,6 +208,8 @@ class SimStepper:
                                 *hs.gyro, *ref.rate_d_rad_s, *out.q_est, *ref.q_d, *out.zeta_hat_nm,
                                 *out.torque_cmd_nm, *out.allocation.torque_nm, *motors, out.z_m, out.vz_m_s,
                                 out.allocation.thrust_n))
+        if self._on_stepped is not None:
+            self._on_stepped(hs, out, motors, rotors)
         t_ground = time.perf_counter_ns()
         self._after_step()  # the ground links' work, in the gap before the next sample
         self.times.record_ground(time.perf_counter_ns() - t_ground)

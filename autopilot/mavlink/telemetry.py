@@ -17,6 +17,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander.commander import Commander
 from autopilot.core.frames import q_to_euler
+from autopilot.mavlink.esc_messages import EscInfoMessage, EscStatusMessage
+from autopilot.mavlink.sensor_telemetry import SensorTelemetry
 
 M = mavlink
 DEFAULT_RATES_HZ: dict[int, float] = {
@@ -30,6 +32,11 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     M.MAVLINK_MSG_ID_ALTITUDE: 5.0,
     M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 10.0,
     M.MAVLINK_MSG_ID_DEBUG_VECT: 20.0,
+    # From the plant's sensors (autopilot/mavlink/sensor_telemetry.py): sent only where the plant gives them.
+    M.MAVLINK_MSG_ID_VIBRATION: 1.0,
+    M.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
+    EscStatusMessage.id: 5.0,
+    EscInfoMessage.id: 1.0,
 }
 # Messages a SET_MESSAGE_INTERVAL may ask for (streamable from our state).
 STREAMABLE = frozenset(DEFAULT_RATES_HZ) | {M.MAVLINK_MSG_ID_HOME_POSITION, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT}
@@ -80,10 +87,12 @@ class Schedule:
 class TelemetryBuilder:
     """Builds telemetry messages from the commander's state."""
 
-    def __init__(self, commander: Commander, boot_wall_s: float, rejected: Callable[[], tuple[int, int]]) -> None:
+    def __init__(self, commander: Commander, boot_wall_s: float, rejected: Callable[[], tuple[int, int]],
+                 sensors: SensorTelemetry | None = None) -> None:
         self.cmd = commander
         self.boot_wall_s = boot_wall_s
         self._rejected = rejected
+        self.sensors = sensors if sensors is not None else SensorTelemetry()
 
     def _ms(self, wall_s: float) -> int:
         # As PX4 in lockstep SITL: the autopilot's clock is the simulation clock, so
@@ -150,7 +159,11 @@ class TelemetryBuilder:
             if c.armed or not c.arming_refusal(wall_s):
                 health |= M.MAV_SYS_STATUS_PREARM_CHECK
             present = SENSORS | M.MAV_SYS_STATUS_PREARM_CHECK
-            return M.MAVLink_sys_status_message(present, present, health, 0, 16000, -1, -1, drop,
+            if self.sensors.battery is not None:
+                present |= M.MAV_SYS_STATUS_SENSOR_BATTERY
+                health |= M.MAV_SYS_STATUS_SENSOR_BATTERY
+            mv, ca, pct = self.sensors.sys_status_battery()
+            return M.MAVLink_sys_status_message(present, present, health, 0, mv, ca, pct, drop,
                                                 min(rejected, 65535), 0, 0, 0, 0)
         if msg_id == M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS:
             m = list(out.motor_cmd) if out is not None else [0.0] * 4
@@ -158,6 +171,14 @@ class TelemetryBuilder:
         if msg_id == M.MAVLINK_MSG_ID_DEBUG_VECT:
             z = c.core.controller.zeta_hat_nm
             return M.MAVLink_debug_vect_message(b"ZETA_HAT", int(wall_s * 1e6), z[0], z[1], z[2])
+        if msg_id == M.MAVLINK_MSG_ID_VIBRATION:
+            return self.sensors.vibration_message()
+        if msg_id == M.MAVLINK_MSG_ID_BATTERY_STATUS:
+            return self.sensors.battery_message()
+        if msg_id == EscStatusMessage.id:
+            return self.sensors.esc_status_message()
+        if msg_id == EscInfoMessage.id:
+            return self.sensors.esc_info_message()
         if msg_id == M.MAVLINK_MSG_ID_HOME_POSITION:
             return home_position(int(wall_s * 1e6))
         return None

@@ -116,6 +116,8 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _i("IMU_GYRO_DNF_HMC", 1, 1, 4, "Rotor-speed notch harmonics per rotor (2: rotor and 2-blade pass)"),
     _f("IMU_GYRO_DNF_BW", 15.0, 1.0, 100.0, "Hz", "Rotor-speed notch bandwidth"),
     _f("IMU_GYRO_DNF_MIN", 100.0, 0.0, 200.0, "Hz", "Rotor-speed notches off below this frequency"),
+    # Logging (autopilot/daemon/ulog_recorder.py), PX4's name and its first two meanings
+    _i("SDLOG_MODE", 0, -1, 0, "ULog: -1 disabled, 0 one file per arming, from arming until disarm"),
 )
 
 _BY_NAME = {d.name: d for d in PARAM_DEFS}

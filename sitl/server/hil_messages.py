@@ -2,8 +2,8 @@
 
 Owns the conversion at the protocol edge and nothing else (no sockets, no
 clocks). Outgoing: HIL_SENSOR on the hot path through the bare codec
-(autopilot/mavlink/codec.py), HIL_STATE_QUATERNION and HEARTBEAT through
-pymavlink (not hot), ESC_STATUS framed here from its definition (common.xml
+(autopilot/mavlink/codec.py), HIL_STATE_QUATERNION, BATTERY_STATUS (the pack, when
+the plant models one) and HEARTBEAT through pymavlink (not hot), ESC_STATUS framed here from its definition (common.xml
 id 291, CRC_EXTRA 10: pymavlink 2.4.50's common dialect lacks it, so its
 parsers read the frame as UNKNOWN_291, valid and unused). Incoming: HIL_ACTUATOR_CONTROLS through the fast
 decoder, everything else through pymavlink's parser, one datagram at a time
@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.mavlink.codec import HilActuatorControls, crc_mcrf4xx, decode_hil_actuator_controls, encode_hil_sensor
+from sitl.plant.battery import Pack
 from sitl.plant.esc_telemetry import Rpm4
 from sitl.plant.rotors import MOTORS_OFF, Motors, clip01  # clip01: the plant's policy, NaN and +inf -> 0
 from sitl.plant.sensors import HOME_ALT_AMSL_M, ImuSample
@@ -154,6 +155,19 @@ class HilCodec:
             _int(vx * 100.0, *i16), _int(vy * 100.0, *i16), _int(vz * 100.0, *i16),
             _int(speed * 100.0, 0, 65535), _int(speed * 100.0, 0, 65535),
             *(_int(a * mg, *i16) for a in accel_body_m_s2))
+        return self._pack(msg)
+
+    def battery_status(self, pack: Pack, charge: float, current_a: float) -> bytes:
+        """BATTERY_STATUS of the pack: per-cell terminal voltage (mV), current (cA), charge used (mAh) since the
+        pack's starting charge, state of charge (%), as a battery monitor would report it."""
+        cells = int(pack.cells)
+        cell_mv = _int(pack.terminal_v(charge, current_a) * 1000.0 / cells, 0, 65534)
+        volts = [cell_mv] * min(cells, 10) + [65535] * (10 - min(cells, 10))
+        used_mah = (pack.charge_start - charge) / pack.inv_charge_as / 3.6  # A s -> mA h
+        msg = mavlink.MAVLink_battery_status_message(
+            0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 32767, volts,
+            _int(current_a * 100.0, -32768, 32767), _int(used_mah, -(2**31), 2**31 - 1), -1,
+            _int(charge * 100.0, 0, 100))
         return self._pack(msg)
 
     def heartbeat(self) -> bytes:

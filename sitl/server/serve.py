@@ -14,7 +14,8 @@ is preceded by one ESC_STATUS (sitl/plant/esc_telemetry.py: the rotor rpm
 as bidirectional DShot reports it, ``delay_s`` old and noisy; voltage and
 current 0), so the report is there when the sample triggers the daemon's
 step; the truth log then also has the true rotor speeds (o1..o4). Without
-it nothing of this is sent or logged.
+it nothing of this is sent or logged. A plant with a battery sends its
+BATTERY_STATUS at ``BATTERY_HZ`` of simulated time, before the HIL_SENSOR.
 
 Lockstep (default): exactly one physics step per HIL_ACTUATOR_CONTROLS,
 then the next HIL_SENSOR, resent after 100 ms without an answer; the loop is
@@ -78,6 +79,7 @@ from sitl.server.truth_log import TruthLog
 
 log = logging.getLogger(__name__)
 _RECV_BYTES = 4096
+BATTERY_HZ = 10.0  # as often as a battery monitor reports (PX4's BAT1 estimator runs at ~10 Hz)
 
 
 class PlantServer:
@@ -105,6 +107,7 @@ class PlantServer:
         self.esc = EscTelemetry(esc, self.sim.seed) if esc.enabled else None
         self.esc_rpm: Rpm4 = (0, 0, 0, 0)  # the report sent with the current sample
         self.truth = TruthLog(None)  # the --truth-log file once serve() opened it
+        self.battery_every = max(1, round(rate / BATTERY_HZ)) if self.sim.model.pack is not None else 0
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self.sock.bind((cfg.host, cfg.port))
@@ -203,6 +206,9 @@ class PlantServer:
             self.esc.record(sim.t_s, sim.state.rotor_speed_rad_s)
             self.esc_rpm = self.esc.report(sim.t_s)
             self.send(self.codec.esc_status(sim.time_usec, self.esc_rpm))
+        pack = sim.model.pack
+        if pack is not None and sim.k % self.battery_every == 0:
+            self.send(self.codec.battery_status(pack, sim.state.charge, sim.state.pack_current_a))
         self.send(self.codec.sensor(sim.time_usec, imu))
 
     def resend_sample(self, imu: ImuSample) -> None:
