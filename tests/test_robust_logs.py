@@ -3,7 +3,8 @@
 After SIGTERM every log is complete. After SIGKILL at a random (seeded)
 moment every log still parses up to its last flush, which is at most about a
 second old: the tlogs with pymavlink's reader, flight_record.csv and the
-SITL's truth log as CSV whose only possibly incomplete line is the last.
+SITL's truth log as CSV whose only possibly incomplete line is the last, the
+ULog with pyulog, and ``ulog_info`` / ``ulog2csv`` print no warning about it.
 Parameter files are written to a temporary file, fsynced and renamed, so a
 kill mid-write leaves the old file or the new one; a corrupt one at start-up
 is reported (log and STATUSTEXT) and moved aside.
@@ -29,6 +30,7 @@ from autopilot.params.registry import ParamRegistry
 from sitl.server.truth_log import COLUMNS, ROTOR_COLUMNS
 
 import harness
+import ulog_helpers as uh
 
 TRUTH_COLUMNS = COLUMNS + ROTOR_COLUMNS  # the default (realistic) vehicle reports its rotors: speeds logged
 
@@ -61,9 +63,21 @@ def sim_time_now(g: harness.Gcs) -> float:
     return g.recv("ATTITUDE").time_boot_ms / 1000.0
 
 
+def last_ulog_sample_s(log_dir: Path, out_dir: Path) -> tuple[float, list[tuple[int, str, float]]]:
+    """The one ULog of the flight, read by pyulog and the two tools: its last control-step sample (sensor
+    time, s) and its parameter changes."""
+    (path,) = uh.ulogs(log_dir)
+    uh.run_tools(path, out_dir)
+    u = uh.read(path)
+    return float(u.get_dataset("vehicle_angular_velocity").data["timestamp"][-1]) * 1e-6, u.changed_parameters
+
+
 def test_on_sigterm_every_log_is_complete_and_closed(tmp_path: Path) -> None:
     s = fly(tmp_path)
     try:
+        g = s.gcs
+        g.conn.mav.param_set_send(1, 1, b"COM_DL_LOSS_T", 25.0, M.MAV_PARAM_TYPE_REAL32)
+        g.recv("PARAM_VALUE", cond=lambda m: m.param_id == "COM_DL_LOSS_T" and m.param_value == 25.0)
         time.sleep(1.5)
         t_sim = sim_time_now(s.gcs)
         assert s.daemon.stop() == 0 and s.sitl.stop() == 0
@@ -78,6 +92,9 @@ def test_on_sigterm_every_log_is_complete_and_closed(tmp_path: Path) -> None:
         assert msgs and (s.log_dir / f"{name}.tlog").stat().st_size > 0
     assert json.loads((s.log_dir / "latency.json").read_text())["steps"] > 0
     assert "links" in json.loads((s.log_dir / "links.json").read_text())
+    t_ulog, changes = last_ulog_sample_s(s.log_dir, tmp_path / "csv")
+    assert t_ulog >= t_sim
+    assert [(name, value) for _, name, value in changes] == [("COM_DL_LOSS_T", 25.0)]
 
 
 @pytest.mark.parametrize("seed", [11])
@@ -104,6 +121,8 @@ def test_after_sigkill_at_a_random_moment_every_log_parses_up_to_a_flush_at_most
         assert msgs, name
         if name != "api":  # nobody talks on the API link: its tlog holds a heartbeat a second at most
             assert msgs[-1]._timestamp >= t_wall - FLUSH_SLACK_S, (name, t_wall - msgs[-1]._timestamp)
+    t_ulog, _ = last_ulog_sample_s(s.log_dir, tmp_path / "csv")
+    assert t_ulog >= t_sim - FLUSH_SLACK_S, (t_ulog, t_sim)
 
 
 SAVE_LOOP = """

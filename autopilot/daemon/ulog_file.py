@@ -130,7 +130,8 @@ class Topic:
         return self.payload_size, ord("D"), self.msg_id
 
     def data(self, timestamp_us: int, *values: object) -> bytes:
-        """One D message (not for the hot path: there the packer holds a compiled ``struct.Struct``)."""
+        """One D message, arrays' elements flattened into ``values`` (not for the hot path: there the packer
+        holds a compiled ``struct.Struct``)."""
         return struct.pack("<" + self.codes, *self.head(), timestamp_us, *values)
 
     def field_names(self) -> list[str]:

@@ -70,10 +70,11 @@ class UlogRecorder:
         return round(t * 1e6) if t is not None else 0
 
     def _open(self, t_us: int) -> None:
+        if self.file is not None:  # re-armed before the last file's closing flush
+            self._closing = True
+            self.flush()
         if self.params.get("SDLOG_MODE") < 0:
             return
-        if self.file is not None:
-            self.file.close()  # re-armed before the last file's closing flush
         path = next_log_path(self.log_dir, self._clock_utc())
         values = self.params.values()
         kinds = {d.name: d.kind for d in self.params.defs}
@@ -120,10 +121,12 @@ class UlogRecorder:
     # -- what goes in -----------------------------------------------------------------------------------------
     def message(self, severity: int, text: str) -> None:
         """A STATUSTEXT as said on the links."""
-        if self.file is None and self.cmd.armed:
+        if (self.file is None or self._closing) and self.cmd.armed:  # armed (again): this text opens the file
             self._open(self._now_us())
         if self.file is not None:
             self.file.write(ulog.logging(severity, self._now_us(), text))
+            if not self.cmd.armed:
+                self._closing = True  # disarmed: an arming before the next control step gets a file of its own
 
     def battery(self, b: BatteryReport) -> None:
         if self.file is not None and not self._closing:
