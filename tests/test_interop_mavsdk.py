@@ -22,7 +22,9 @@ from mavsdk.asyncio.plugins.param import ParamError
 from mavsdk.asyncio.plugins.telemetry import FlightMode, LandedState
 
 from autopilot.params.defs import PARAM_DEFS
+from autopilot.params.vehicle_file import load_vehicle
 from sitl.eval.flight_report import load_csv
+from sitl.plant.battery import Pack
 
 import interop_helpers as ih
 
@@ -82,6 +84,23 @@ def test_mavsdk_discovers_a_px4_quadrotor_and_reads_its_ground_telemetry(ground:
             health = await ih.first(tel.subscribe_health(), lambda h: h.is_armable, "is_armable")
             assert health.is_gyrometer_calibration_ok and health.is_accelerometer_calibration_ok
             assert not health.is_global_position_ok
+    asyncio.run(scenario())
+
+
+def test_mavsdk_reads_the_plants_battery_through_its_telemetry_plugin(ground: ih.SimVehicle) -> None:
+    """On the ground, motors off: the realistic vehicle's pack at rest, its open-circuit voltage at the starting
+    charge (sitl/plant/battery.py), as the SITL's BATTERY_STATUS gave it to the daemon."""
+    spec = load_vehicle(ih.harness.REPO / "config" / "vehicle.yaml").battery  # the SITL's default vehicle
+    pack = Pack(spec)
+
+    async def scenario() -> None:
+        async with ih.mavsdk_drone(ground.api_port) as d:
+            # Until its first BATTERY_STATUS MAVSDK shows SYS_STATUS's voltage_battery, whose "unknown"
+            # (UINT16_MAX mV, before the plant's first report) it reads as 65.5 V: wait past that.
+            b = await ih.first(d.telemetry.subscribe_battery(), lambda b: 0.0 < b.voltage_v < 60.0,
+                               "a battery voltage")
+            assert b.voltage_v == pytest.approx(pack.open_circuit_v(spec.charge_start), abs=0.01)
+            assert b.remaining_percent == pytest.approx(100.0 * spec.charge_start, abs=1.0)
     asyncio.run(scenario())
 
 

@@ -2,7 +2,7 @@
 
 Fields, wire order and CRC_EXTRA as common.xml defines them (tests/test_telemetry_sensors.py recomputes
 the CRC_EXTRA from these definitions). A ground station with a dialect that has them decodes them as usual;
-pymavlink decodes them once the classes are put in its ``mavlink_map`` (``register``), as the tests do.
+pymavlink decodes them once the classes are put in its ``mavlink_map``, as the tests do.
 """
 
 from __future__ import annotations
@@ -93,8 +93,3 @@ def esc_info(time_usec: int, counter: int, online: int) -> EscInfoMessage:
     return EscInfoMessage(0, time_usec, counter & 0xFFFF, 4, ESC_CONNECTION_TYPE_DSHOT, online & 0xFF, [0] * 4,
                           [0] * 4, [INT16_MAX] * 4)
 
-
-def register(mavlink_map: dict[int, Any]) -> None:
-    """Let a pymavlink parser decode both (it looks message classes up in its dialect's ``mavlink_map``)."""
-    mavlink_map[EscStatusMessage.id] = EscStatusMessage
-    mavlink_map[EscInfoMessage.id] = EscInfoMessage

@@ -15,7 +15,7 @@ as bidirectional DShot reports it, ``delay_s`` old and noisy; voltage and
 current 0), so the report is there when the sample triggers the daemon's
 step; the truth log then also has the true rotor speeds (o1..o4). Without
 it nothing of this is sent or logged. A plant with a battery sends its
-BATTERY_STATUS at ``BATTERY_HZ`` of simulated time, before the HIL_SENSOR.
+BATTERY_STATUS at ``BATTERY_HZ`` of simulated time, before the sample's ESC_STATUS.
 
 Lockstep (default): exactly one physics step per HIL_ACTUATOR_CONTROLS,
 then the next HIL_SENSOR, resent after 100 ms without an answer; the loop is
@@ -202,13 +202,13 @@ class PlantServer:
         if self.truth_every and sim.k % self.truth_every == 0:
             accel = plant.specific_force_body_m_s2(sim.model, sim.state)
             self.send(self.codec.state_quaternion(sim.time_usec, sim.state, accel))
+        pack = sim.model.pack
+        if pack is not None and sim.k % self.battery_every == 0:
+            self.send(self.codec.battery_status(pack, sim.state.charge, sim.state.pack_current_a))
         if self.esc is not None:
             self.esc.record(sim.t_s, sim.state.rotor_speed_rad_s)
             self.esc_rpm = self.esc.report(sim.t_s)
             self.send(self.codec.esc_status(sim.time_usec, self.esc_rpm))
-        pack = sim.model.pack
-        if pack is not None and sim.k % self.battery_every == 0:
-            self.send(self.codec.battery_status(pack, sim.state.charge, sim.state.pack_current_a))
         self.send(self.codec.sensor(sim.time_usec, imu))
 
     def resend_sample(self, imu: ImuSample) -> None:
