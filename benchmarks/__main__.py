@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from benchmarks import bench_core, bench_link, bench_load
+from benchmarks import bench_core, bench_link, bench_load, bench_ulog
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -24,6 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.skip_udp:
         rows += bench_link.run(quick=args.quick)
         rows += bench_load.run(quick=args.quick)
+        rows += bench_ulog.run(quick=args.quick)
     print(bench_core.format_rows(rows))
     return 0
 

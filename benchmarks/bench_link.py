@@ -63,10 +63,12 @@ def _fresh_attitude(gcs: object) -> tuple[object, float]:
     return m, time.monotonic()
 
 
-def lockstep_flight(hover_s: float) -> tuple[float, dict[str, float]]:
-    """SITL (lockstep, speed 0) + daemon + a pymavlink GCS: arm, take off, hover; steps/s while flying."""
+def lockstep_flight(hover_s: float, daemon_extra: list[str] | None = None) -> tuple[float, dict[str, float]]:
+    """SITL (lockstep, speed 0) + daemon + a pymavlink GCS: arm, take off, hover; steps/s while flying.
+    The daemon's latency.json, and ``ulog_files``: how many ULogs it wrote."""
     tmp = Path(tempfile.mkdtemp(prefix="bench_"))
-    with stack(tmp, log_truth=False) as s:  # no truth log: its formatting would be part of the figure
+    with stack(tmp, log_truth=False, daemon_extra=daemon_extra) as s:  # no truth log: its formatting would be
+        # part of the figure
         gcs = s.gcs.conn
         while True:
             hb = gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=30)
@@ -85,6 +87,7 @@ def lockstep_flight(hover_s: float) -> tuple[float, dict[str, float]]:
         b, w1 = _fresh_attitude(gcs)
         steps_per_s = (b.time_boot_ms - a.time_boot_ms) / 1000.0 * 500.0 / (w1 - w0)
     stats = json.loads((s.log_dir / "latency.json").read_text())
+    stats["ulog_files"] = len(list(s.log_dir.glob("*.ulg")))
     return steps_per_s, stats
 
 

@@ -115,7 +115,17 @@ def test_ulog_info_and_ulog2csv_read_it_without_warnings(flown: Flown, tmp_path:
     assert {p.name for p in csvs} == {f"{stem}_{t.name}_0.csv" for t in ulog_topics.ALL_TOPICS}
 
 
+def set_sdlog_mode(g: harness.Gcs, value: int) -> None:
+    M = harness.mavutil.mavlink
+    wire = struct.unpack("<f", struct.pack("<i", value))[0]  # an int32 parameter's bytes (PARAM_ENCODE_BYTEWISE)
+    g.conn.mav.param_set_send(1, 1, b"SDLOG_MODE", wire, M.MAV_PARAM_TYPE_INT32)
+    echo = g.recv("PARAM_VALUE", cond=lambda m: m.param_id == "SDLOG_MODE")
+    assert struct.unpack("<i", struct.pack("<f", echo.param_value))[0] == value
+
+
 def test_each_arming_gets_its_own_file_and_sdlog_mode_minus_1_writes_none(tmp_path: Path) -> None:
+    """Two armings: two files. Armed with SDLOG_MODE -1: none, until it is set to 0 in flight (a third file,
+    without the arming text), which ends when it is set back to -1."""
     M = harness.mavutil.mavlink
     with harness.stack(tmp_path) as s:
         g = s.gcs
@@ -124,16 +134,20 @@ def test_each_arming_gets_its_own_file_and_sdlog_mode_minus_1_writes_none(tmp_pa
             assert g.arm().result == M.MAV_RESULT_ACCEPTED
             g.recv("ATTITUDE")
             assert g.arm(False).result == M.MAV_RESULT_ACCEPTED
-        minus_1 = struct.unpack("<f", struct.pack("<i", -1))[0]  # an int32 parameter's bytes (PARAM_ENCODE_BYTEWISE)
-        g.conn.mav.param_set_send(1, 1, b"SDLOG_MODE", minus_1, M.MAV_PARAM_TYPE_INT32)
-        echo = g.recv("PARAM_VALUE", cond=lambda m: m.param_id == "SDLOG_MODE")
-        assert struct.unpack("<i", struct.pack("<f", echo.param_value))[0] == -1
+        set_sdlog_mode(g, -1)
         assert g.arm().result == M.MAV_RESULT_ACCEPTED
         g.recv("ATTITUDE")
+        set_sdlog_mode(g, 0)
+        g.recv("ATTITUDE")
+        set_sdlog_mode(g, -1)
         assert g.arm(False).result == M.MAV_RESULT_ACCEPTED
         assert s.close() == {"daemon": 0, "sitl": 0}
     paths = uh.ulogs(s.log_dir)
-    assert [p.name.split("_")[1] for p in paths] == ["1", "2"]
-    for p in paths:
+    assert [p.name.split("_")[1] for p in paths] == ["1", "2", "3"]
+    for p in paths[:2]:
         texts = [m.message for m in uh.read(p).logged_messages]
         assert texts[0] == "Armed" and texts.count("Armed") == 1 and "Disarmed" in texts, texts
+    third = uh.read(paths[2])
+    assert not {"Armed", "Disarmed"} & {m.message for m in third.logged_messages}
+    assert third.initial_parameters["SDLOG_MODE"] == 0
+    assert len(third.get_dataset("vehicle_angular_velocity").data["timestamp"]) > 0

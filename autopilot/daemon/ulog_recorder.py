@@ -2,9 +2,11 @@
 
 A file opens when the vehicle arms (at the first control step armed, or at the STATUSTEXT that says so,
 whichever comes first) with the parameters' values at that moment in its definitions, and closes at the
-first flush after disarming, so the "Disarmed" text is in it. Meanwhile every control step's topics
-(autopilot/daemon/ulog_topics.py), every parameter change (a P message at the step it took effect), every
-STATUSTEXT (an L message at its level) and the plant's battery reports go in. SDLOG_MODE -1 writes nothing.
+first flush after disarming, so the "Disarmed" text is in it. SDLOG_MODE set to -1 in flight ends the file
+at once; set back to 0 it starts a new one (benchmarks/bench_ulog.py compares the two within one flight).
+Meanwhile every control step's topics (autopilot/daemon/ulog_topics.py), every parameter change (a P
+message at the step it took effect), every STATUSTEXT (an L message at its level) and the plant's battery
+reports go in. SDLOG_MODE -1 writes nothing.
 
 Off the control step, as the CSV flight record: ``record_step`` runs after the actuator reply is on the
 wire and only packs bytes (``StepPacker``, one ``struct.pack``); the tick's flush writes them at most once a
@@ -207,3 +209,5 @@ class UlogRecorder:
             if self._param_values.get(name) != value:
                 self._param_values[name] = value
                 f.write(ulog.parameter(name, value, ulog.PARAM_INT if kinds[name] == "int" else ulog.PARAM_FLOAT))
+        if self.params.get("SDLOG_MODE") < 0:
+            self._closing = True  # logging turned off in flight: this file ends with the change

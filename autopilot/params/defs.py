@@ -117,7 +117,7 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("IMU_GYRO_DNF_BW", 15.0, 1.0, 100.0, "Hz", "Rotor-speed notch bandwidth"),
     _f("IMU_GYRO_DNF_MIN", 100.0, 0.0, 200.0, "Hz", "Rotor-speed notches off below this frequency"),
     # Logging (autopilot/daemon/ulog_recorder.py), PX4's name and its first two meanings
-    _i("SDLOG_MODE", 0, -1, 0, "ULog: -1 disabled, 0 one file per arming, from arming until disarm"),
+    _i("SDLOG_MODE", 0, -1, 0, "ULog: -1 off, 0 a file per arming until disarm (set in flight: ends / starts a file)"),
 )
 
 _BY_NAME = {d.name: d for d in PARAM_DEFS}
