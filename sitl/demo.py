@@ -4,8 +4,9 @@ Starts ``python -m sitl serve`` (lockstep, --speed 0) and ``python -m autopilot`
 on free loopback ports (sitl/stack.py, the launcher the tests and benchmarks
 use too), runs ``python -m autopilot.gcs flip --axis pitch --turns 2``, stops
 everything (SIGTERM, then SIGKILL after a grace period: no leftover
-processes), and reads the truth log and the daemon's flight record back into
-a result table and a PNG of the paper's figures.
+processes), and reads the truth log and the daemon's ULog (its CSV flight
+record where the ULog is off, SDLOG_MODE -1) back into a result table and a
+PNG of the paper's figures.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from sitl.eval.flight_report import FlightSummary, load_csv, plot_flight, summarize
+from sitl.eval.flight_report import FlightSummary, load_csv, load_ulog_record, plot_flight, summarize
 from sitl.stack import Stack, StackError
 
 log = logging.getLogger(__name__)
@@ -31,6 +32,12 @@ def format_summary(summary: FlightSummary, turns: float) -> list[str]:
         ("lowest altitude in the flip", f"{summary.min_altitude_in_flip_m:8.2f}", "m", ""),
     ]
     return [f"{name:<30} {value} {unit:<6} {note}" for name, value, unit, note in rows]
+
+
+def flight_ulog(log_dir: Path) -> Path | None:
+    """The daemon's newest ULog (the highest n of log_<n>_<date>.ulg), if it wrote one."""
+    logs = [(int(p.name.split("_")[1]), p) for p in log_dir.glob("log_*_*.ulg") if p.name.split("_")[1].isdigit()]
+    return max(logs)[1] if logs else None
 
 
 def run_demo(out: Path, report: Callable[[str], None], seed: int = 1, turns: float = 2.0,
@@ -56,12 +63,14 @@ def run_demo(out: Path, report: Callable[[str], None], seed: int = 1, turns: flo
         log.error("the ground station reported failure (exit %d); logs in %s", gcs.returncode, out)
         return gcs.returncode
     truth = load_csv(truth_path)
-    record = load_csv(log_dir / "flight_record.csv")
+    ulog = flight_ulog(log_dir)
+    record = load_ulog_record(ulog) if ulog is not None else load_csv(log_dir / "flight_record.csv")
     summary = summarize(truth, record, axis=0 if axis == "roll" else 1)
     png = plot_flight(truth, record, out / "double_flip.png", f"{turns:+g} {axis} flip over MAVLink (seed {seed})")
     lines = [f"\nDouble flip over MAVLink/UDP: SITL + daemon + ground station, lockstep, {wall:.1f} s wall",
              "-" * 72, *format_summary(summary, turns), "-" * 72,
              f"plot:          {png}", f"truth log:     {truth_path}",
+             f"ULog:          {ulog if ulog is not None else 'none (SDLOG_MODE -1)'}",
              f"flight record: {log_dir / 'flight_record.csv'}",
              f"tlogs:         {', '.join(str(p) for p in sorted(log_dir.glob('*.tlog')))}",
              f"process exits: SITL {codes['sitl']}, daemon {codes['daemon']}"]

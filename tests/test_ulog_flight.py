@@ -26,6 +26,7 @@ from autopilot.params import store
 from autopilot.params.defs import PARAM_DEFS
 from autopilot.params.registry import ParamRegistry
 from autopilot.params.types import to_float32
+from sitl.eval.flight_report import load_csv, load_ulog_record, summarize
 
 import harness
 import ulog_helpers as uh
@@ -106,6 +107,14 @@ def test_the_topics_carry_px4s_field_names(flown: Flown) -> None:
     battery = flown.ulog.get_dataset("battery_status").data
     assert 14.0 < float(np.median(battery["voltage_v"])) < 17.0  # the realistic vehicle's 4S pack
     assert battery["cell_count"][0] == 4
+
+
+def test_the_flight_report_reads_from_the_ulog_what_it_read_from_the_csv_record(flown: Flown) -> None:
+    truth = load_csv(flown.log_dir.parent / "sitl_truth.csv")
+    from_ulog = summarize(truth, load_ulog_record(flown.path)).as_dict()
+    from_csv = summarize(truth, load_csv(flown.log_dir / "flight_record.csv")).as_dict()
+    assert from_ulog["rotation_deg"] > 700.0
+    assert from_ulog == pytest.approx(from_csv, rel=1e-5)  # float32 in the ULog, 7 digits in the CSV
 
 
 def test_ulog_info_and_ulog2csv_read_it_without_warnings(flown: Flown, tmp_path: Path) -> None:

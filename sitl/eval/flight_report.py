@@ -1,10 +1,11 @@
 """Reading a flight over MAVLink back: the SITL truth log joined with the daemon's flight record.
 
-Both files are stamped with simulation time (the truth row at t is the state
-the HIL_SENSOR with time_usec = t was made from), so they join exactly on
-t. From them: the demo's result table (rotation achieved, final attitude
-error, peak and RMS rate error, altitude lost) and the paper's figures
-(w vs w_d, attitude, altitude and vertical speed, zeta^ vs zeta).
+The record is the daemon's ULog (``load_ulog_record``: w_d from vehicle_rates_setpoint, zeta^ from
+adrc_status, the flip phase from flip_status, read with pyulog, the reader PX4 users run) or its CSV flight
+record (``load_csv``), in the same columns. Both are stamped with simulation time (the truth row at t is the
+state the HIL_SENSOR with time_usec = t was made from), so they join exactly on t. From them: the demo's
+result table (rotation achieved, final attitude error, peak and RMS rate error, altitude lost) and the
+paper's figures (w vs w_d, attitude, altitude and vertical speed, zeta^ vs zeta).
 
 Altitude lost is measured as the offline metrics measure it
 (sitl/eval/metrics.py): from the height at the start of the rotation (the
@@ -33,6 +34,34 @@ def load_csv(path: str | Path) -> dict[str, np.ndarray]:
     if data.size == 0:
         data = np.zeros((0, len(header)))
     return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def load_ulog_record(path: str | Path) -> dict[str, np.ndarray]:
+    """A daemon ULog as the flight record's columns the report reads: t_s, phase (-1 outside a flip),
+    wdx..wdz, zhx..zhz. pyulog is imported here: the plot and test extras install it (the demo's)."""
+    from pyulog import ULog
+
+    u = ULog(str(path), ["vehicle_rates_setpoint", "adrc_status", "flip_status"])
+    sp = u.get_dataset("vehicle_rates_setpoint").data
+    adrc = u.get_dataset("adrc_status").data
+    t_us = sp["timestamp"].astype(np.int64)
+    if not np.array_equal(t_us, adrc["timestamp"].astype(np.int64)):
+        raise ValueError(f"{path}: vehicle_rates_setpoint and adrc_status are not logged at the same steps")
+    phase = np.full(len(t_us), -1.0)
+    try:
+        flip = u.get_dataset("flip_status").data
+    except (KeyError, IndexError, ValueError):  # pyulog: no such topic logged (a flight without a flip)
+        flip = None
+    if flip is not None:
+        at = np.searchsorted(t_us, flip["timestamp"].astype(np.int64))
+        ok = (at < len(t_us)) & (t_us[np.minimum(at, len(t_us) - 1)] == flip["timestamp"])
+        phase[at[ok]] = flip["phase"][ok].astype(float)
+    out = {"t_s": t_us * 1e-6, "phase": phase}
+    for c, name in zip("xyz", ("roll", "pitch", "yaw")):
+        out[f"wd{c}"] = sp[name].astype(float)
+    for i, c in enumerate("xyz"):
+        out[f"zh{c}"] = adrc[f"zeta_hat[{i}]"].astype(float)
+    return out
 
 
 @dataclass(frozen=True)
