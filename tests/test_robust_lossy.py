@@ -31,14 +31,19 @@ from sitl.eval.scenario import load_scenario
 import harness
 
 STEP_S = 0.002
-WALL_LINK = ["--loss", "0.1", "--dup", "0.01", "--reorder", "0.01", "--link-seed", "1"]
+WALL_LINK = ["--loss", "0.1", "--dup", "0.01", "--reorder", "0.05", "--link-seed", "1"]
 IMU_REPORT = re.compile(r"IMU: (\d+) lost (\d+) reordered")
 REPORTS = 3  # the daemon reports once a second
 
 
 def test_lost_duplicated_and_reordered_samples_on_the_wall_clock_are_reported_by_the_daemon(tmp_path: Path) -> None:
-    """Real datagrams on the wall clock, 10 % lost, 1 % duplicated and 1 % reordered each way: the daemon
+    """Real datagrams on the wall clock, 10 % lost, 1 % duplicated and 5 % reordered each way: the daemon
     counts the samples that went missing or came out of order and says so once a second.
+
+    A held-back HIL_SENSOR is overtaken by the next datagram, which is the next sample's ESC_STATUS (or the
+    plant's BATTERY_STATUS), not its HIL_SENSOR: the daemon sees samples out of order only when that
+    datagram is lost as well. At 1 % the three reports held one such sample, and the plant's battery
+    reports, shifting the link's random draws, left none: 5 % gives a handful.
 
     On the ground: a daemon starved of the CPU can only add losses (its socket overflows), and on loopback
     only the link reorders, so the daemon cannot report more reordered samples than the link reordered or

@@ -55,7 +55,6 @@ class UlogRecorder:
         self._clock_utc = clock_utc
         self._packer = topics.StepPacker()
         self.file: ulog.UlogFile | None = None
-        self.paths: list[Path] = []  # every file written, oldest first
         self._closing = False
         self._param_values: dict[str, float] = {}
         self._param_version = -1
@@ -91,7 +90,6 @@ class UlogRecorder:
             log.error("ULog: cannot write %s: %s", path, exc)
             self.file = None
             return
-        self.paths.append(path)
         self._param_values = {n: float(v) for n, v in values.items()}
         self._param_version = self.params.version
         self._closing = False
