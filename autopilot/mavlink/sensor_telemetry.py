@@ -97,7 +97,7 @@ class SensorTelemetry:
         self.battery: BatteryReport | None = None
         self.time_usec = 0  # sensor time of the last IMU sample
         self._esc: tuple[int, tuple[int, int, int, int]] | None = None  # (time_usec, rpm)
-        self._esc_info_counter = 0
+        self._esc_reports = 0  # ESC_INFO.counter: rotor reports received from the plant
 
     def on_sample(self, time_usec: int, gyro: tuple[float, float, float], accel: tuple[float, float, float],
                   rotors_rad_s: tuple[float, float, float, float] | None) -> None:
@@ -107,6 +107,7 @@ class SensorTelemetry:
             k = 60.0 / (2.0 * math.pi)
             r = rotors_rad_s
             self._esc = (time_usec, (round(r[0] * k), round(r[1] * k), round(r[2] * k), round(r[3] * k)))
+            self._esc_reports += 1
 
     def _esc_fresh(self) -> tuple[int, tuple[int, int, int, int]] | None:
         e = self._esc
@@ -127,8 +128,7 @@ class SensorTelemetry:
         e = self._esc_fresh()
         if e is None:
             return None
-        self._esc_info_counter += 1
-        return esc_info(e[0], self._esc_info_counter, 0b1111)
+        return esc_info(e[0], self._esc_reports, 0b1111)
 
     def battery_message(self) -> mavlink.MAVLink_battery_status_message | None:
         b = self.battery
