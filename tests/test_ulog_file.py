@@ -121,9 +121,8 @@ def test_the_step_packer_packs_each_step_topic_as_its_own_message(tmp_path: Path
 def test_log_files_number_on_from_the_highest_in_the_folder(tmp_path: Path) -> None:
     when = datetime(2026, 12, 17, 13, 5, 9, tzinfo=UTC)
     assert next_log_path(tmp_path, when).name == "log_1_2026-12-17-13-05-09.ulg"
-    (tmp_path / "log_1_x.ulg").touch()
-    (tmp_path / "log_7_y.ulg").touch()
-    (tmp_path / "log_notanumber.ulg").touch()
+    for name in ("log_1_x.ulg", "log_7_y.ulg", "log_notanumber.ulg"):  # valid files: the session reads them all
+        (tmp_path / name).write_bytes(ulog.definitions(0, [], [OTHER], []))
     assert next_log_path(tmp_path, when).name == "log_8_2026-12-17-13-05-09.ulg"
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import re
 import subprocess
 from pathlib import Path
@@ -37,3 +39,16 @@ def run_tools(path: Path, out_dir: Path) -> tuple[str, list[Path]]:
     assert csv.returncode == 0, csv.stderr
     assert not TROUBLE.search(csv.stdout + csv.stderr), csv.stdout + csv.stderr
     return info.stdout, sorted(out_dir.glob("*.csv"))
+
+
+def check_every_ulog(root: Path) -> None:
+    """Every ``*.ulg`` under ``root`` parses without corruption and without pyulog printing about it, as
+    ``ulog_info`` and ``ulog2csv`` parse it (they print what the parse prints, and info a corruption)."""
+    bad = []
+    for path in sorted(root.rglob("*.ulg")):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            u = ULog(str(path))
+        if u.file_corruption or TROUBLE.search(out.getvalue()):
+            bad.append(f"{path}: corrupt {u.file_corruption}, printed {out.getvalue()[:200]!r}")
+    assert not bad, "\n".join(bad)

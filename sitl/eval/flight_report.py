@@ -112,9 +112,9 @@ def summarize(truth: dict[str, np.ndarray], record: dict[str, np.ndarray], axis:
         last_flip = int(np.nonzero(in_flip)[0][-1])
         after = alt[rotation_start:last_flip + round(ALTITUDE_AFTER_ROTATION_S / dt) + 1]
         lost = max(0.0, float(alt[rotation_start]) - float(np.min(after)))
-        min_alt = float(np.min(alt[first:last_flip + int(2.0 / dt)]))
+        min_alt = float(np.min(alt[first:last_flip + round(2.0 / dt)]))
         duration = float(np.sum(in_flip) * dt)
-        k = min(len(it) - 1, last_flip + int(1.0 / dt))
+        k = min(len(it) - 1, last_flip + round(1.0 / dt))  # round: int(1 / 0.00199999...) is 499 steps
         final_err = float(tilt_deg(*(np.array([truth[c][it][k]]) for c in ("qw", "qx", "qy", "qz")))[0])
     else:
         err = np.zeros(1)
