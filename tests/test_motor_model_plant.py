@@ -22,9 +22,11 @@ import pytest
 from autopilot.core.frames import cross
 from autopilot.core.motor_model import MotorModel, MotorModelConfig
 from autopilot.core.vehicle import MotorSpec
-from autopilot.params.vehicle_file import default_vehicle
+from autopilot.params.vehicle_file import default_vehicle, load_vehicle
+from sitl.paths import CONFIG
 from sitl.plant import dynamics as plant
 from sitl.plant.state import PlantState
+from sitl.plant.zeta import total_disturbance_nm
 
 IDEAL = default_vehicle()
 MOTOR = MotorSpec(kv_rpm_v=920.0, current_max_a=20.0, no_load_current_a=0.5, esc_brake=False)
@@ -130,9 +132,9 @@ def test_the_body_feels_the_reaction_of_the_limited_acceleration():
     still = spinning(REAL, 0.0)
     end = plant.step(REAL, still, (1.0, 0.0, 0.0, 0.0), NO_TORQUE, TINY_DT_S, substeps=1)
     assert end.rate_rad_s[2] / TINY_DT_S == pytest.approx(20.24, rel=1e-3)
-    assert plant.total_disturbance_nm(REAL, still, NO_TORQUE, (1.0, 0.0, 0.0, 0.0)) == \
+    assert total_disturbance_nm(REAL, still, NO_TORQUE, (1.0, 0.0, 0.0, 0.0)) == \
         pytest.approx((0.0, 0.0, Q_MAX_NM), rel=1e-5)
-    assert plant.total_disturbance_nm(IDEAL, still, NO_TORQUE, (1.0, 0.0, 0.0, 0.0))[2] == pytest.approx(0.8)
+    assert total_disturbance_nm(IDEAL, still, NO_TORQUE, (1.0, 0.0, 0.0, 0.0))[2] == pytest.approx(0.8)
 
 
 def test_total_disturbance_holds_the_limited_reaction_and_matches_the_body_acceleration():
@@ -144,7 +146,7 @@ def test_total_disturbance_holds_the_limited_reaction_and_matches_the_body_accel
     speeds = (300.0, 500.0, 700.0, 500.0)
     ext = (0.01, -0.02, 0.005)
     state = dataclasses.replace(plant.hover_state(REAL, 50.0), rate_rad_s=(2.0, -3.0, 1.5), rotor_speed_rad_s=speeds)
-    zeta = plant.total_disturbance_nm(REAL, state, ext, cmd)
+    zeta = total_disturbance_nm(REAL, state, ext, cmd)
     assert zeta[2] == pytest.approx(0.258604, abs=1e-6)
     tau = [0.0, 0.0, 0.0]
     for r, w, s in zip(REAL.rotor_positions_m(), speeds, REAL.rotor_yaw_signs()):
@@ -185,3 +187,18 @@ def test_the_deadbeat_lead_command_spins_up_no_faster_than_the_motor_torque_allo
         peaks[name] = peak
     assert peaks["ideal"] == pytest.approx(38_442.0, abs=1.0)
     assert peaks["real"] == pytest.approx(SPIN_UP_FROM_REST, rel=1e-3)
+
+
+@pytest.mark.parametrize("vehicle_file", ["vehicle_ideal.yaml", "vehicle.yaml"])
+def test_the_step_s_zeta_is_the_total_disturbance_at_its_start(vehicle_file):
+    """``step_zeta`` reads zeta off the step's own start (rotor accelerations, H_r); it must be
+    ``total_disturbance_nm`` at that state, through commands that drive the rotors to their torque limits
+    (bang-bang), while the body turns, with a battery sagging on the realistic profile."""
+    vehicle = load_vehicle(CONFIG / vehicle_file)
+    state = dataclasses.replace(plant.hover_state(vehicle, 50.0), rate_rad_s=(8.0, -5.0, 2.0))
+    ext = (0.02, -0.01, 0.004)
+    for k in range(200):
+        cmd = (1.0, 0.0, 1.0, 0.0) if (k // 15) % 2 else (0.1, 0.9, 0.3, 0.7)
+        reference = total_disturbance_nm(vehicle, state, ext, cmd)
+        state, zeta = plant.step_zeta(vehicle, state, cmd, ext, DT_S)
+        assert zeta == pytest.approx(reference, rel=1e-9, abs=1e-12)

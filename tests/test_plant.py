@@ -13,6 +13,7 @@ from autopilot.params.vehicle_file import default_vehicle
 from sitl.plant import dynamics as plant
 from sitl.plant.rotors import hover_command
 from sitl.plant.state import PlantState, model_for
+from sitl.plant.zeta import total_disturbance_nm
 
 VEHICLE = default_vehicle()
 DT_S = 0.002  # 500 Hz, the default loop rate
@@ -186,7 +187,7 @@ def test_total_disturbance_matches_the_body_acceleration_the_plant_produces():
     for r, t, s in zip(vehicle.rotor_positions_m(), thrusts, vehicle.rotor_yaw_signs()):
         arm = cross(r, (0.0, 0.0, -t))
         tau = [tau[0] + arm[0], tau[1] + arm[1], tau[2] + arm[2] + s * vehicle.torque_coef_m * t]
-    zeta = plant.total_disturbance_nm(vehicle, state, ext)
+    zeta = total_disturbance_nm(vehicle, state, ext)
     h = 1e-6
     end = plant.step(vehicle, state, cmd, ext, h, substeps=1)
     for axis in range(3):
@@ -200,13 +201,13 @@ def test_rotor_gyroscopic_torque_opposes_w_cross_rotor_momentum():
     h_r = (0.0, 0.0, -VEHICLE.rotor_inertia_kg_m2 * 1200.0)
     j_w = tuple(j * w for j, w in zip(VEHICLE.inertia_kg_m2, state.rate_rad_s))
     expected = tuple(-a - b for a, b in zip(cross(state.rate_rad_s, j_w), cross(state.rate_rad_s, h_r)))
-    assert plant.total_disturbance_nm(VEHICLE, state, NO_TORQUE) == pytest.approx(expected)
+    assert total_disturbance_nm(VEHICLE, state, NO_TORQUE) == pytest.approx(expected)
     assert expected[1] < 0.0  # roll rate with CCW momentum precesses nose down
 
 
 def test_rotor_acceleration_reaction_yaws_with_a_speeding_up_ccw_rotor():
     state = airborne_still()
-    zeta = plant.total_disturbance_nm(VEHICLE, state, NO_TORQUE, motor_cmd=(0.5, 0.0, 0.0, 0.0))
+    zeta = total_disturbance_nm(VEHICLE, state, NO_TORQUE, motor_cmd=(0.5, 0.0, 0.0, 0.0))
     expected = VEHICLE.rotor_inertia_kg_m2 * 0.5 * VEHICLE.rotor_speed_max_rad_s / VEHICLE.motor_time_constant_s
     assert zeta == pytest.approx((0.0, 0.0, expected))
 

@@ -126,14 +126,15 @@ def test_the_daemon_reads_a_pressure_only_sample_as_the_plants_altitude():
 
 def test_noise_draws_run_on_across_batches_as_one_seeded_stream():
     """Normals hands out one stream in batches: the draws straddling a batch's end are the stream's next
-    ones (not a restart), a seed repeats it, and another seed does not."""
+    ones (not a restart), a seed repeats it, and another seed or another stream of it does not."""
     n = Normals.BATCH
     a, b = Normals(7), Normals(7)
-    xs = [a.one(1.0) for _ in range(n - 1)] + list(a.three(1.0)) + [a.one(2.0)]
+    xs = [a.take(1)[0] for _ in range(n - 1)] + a.take(3) + a.take(1)
     ref = np.random.Generator(np.random.PCG64(7)).standard_normal(2 * n)
     assert xs[:n - 1] == ref[:n - 1].tolist()
     assert xs[n - 1:n + 2] == ref[n:n + 3].tolist()  # the batch's last draw skipped: three come from the next
-    assert xs[-1] == 2.0 * ref[n + 3]
-    assert [b.one(1.0) for _ in range(5)] == ref[:5].tolist()
-    assert Normals(8).one(1.0) != ref[0]
-    assert all(type(x) is float for x in a.three(0.5))
+    assert xs[-1] == ref[n + 3]
+    assert b.take(5) == ref[:5].tolist()
+    assert Normals(8).take(1)[0] != ref[0]
+    assert Normals(7, stream=1).take(5) != ref[:5].tolist()
+    assert all(type(x) is float for x in a.take(3))

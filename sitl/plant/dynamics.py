@@ -100,6 +100,14 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
     [0, 1], non-finite -> 0. ``ext_torque_nm``: xi(t) in body FRD, N m
     (non-finite components -> 0). Raises ValueError for dt_s <= 0 or substeps < 1.
     """
+    return step_zeta(vehicle, state, motor_cmd, ext_torque_nm, dt_s, substeps)[0]
+
+
+def step_zeta(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[float, ...] | list[float],
+              ext_torque_nm: Vec3, dt_s: float, substeps: int = 4) -> tuple[PlantState, Vec3]:
+    """``step``, and the paper's total disturbance at ``state`` under ``motor_cmd`` (sitl/plant/zeta.py's
+    ``total_disturbance_nm``, from the rotor accelerations the step starts with: the served plant logs it
+    every step, and working those out twice cost the realistic rotor ~5 us)."""
     if not (0.0 < dt_s < _INF) or substeps < 1:
         raise ValueError(f"step needs dt_s > 0 and substeps >= 1, got dt_s={dt_s!r}, substeps={substeps!r}")
     m = model_for(vehicle)
@@ -144,6 +152,7 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
             g3, r3, p3 = motor.rotor_path(lim, c3, g3, q3, a3, e_half, e_full, it, h, substeps, b3)
             g4, r4, p4 = motor.rotor_path(lim, c4, g4, q4, a4, e_half, e_full, it, h, substeps, b4)
             uq = u1 * r1 + u2 * r2 + u3 * r3 + u4 * r4  # sum over sub-steps of sum_i u_i (mean torque)
+    f_start = f0
 
     for k in range(0, 4 * substeps, 4):
         if lim is None or ideal:
@@ -217,9 +226,14 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
         current = supply.pack_current_a(lim, uq / substeps, u1 + u2 + u3 + u4)
         if m.pack is not None:
             charge = m.pack.drained(charge, current, dt_s)
+    # zeta = -w x J w + G_a + xi at the start: f_start holds H_r (hz) and xi_z plus the rotors' reaction.
+    w0x, w0y, w0z = state.rate_rad_s
+    hz = f_start[7]
+    zeta = (-m.djx * w0y * w0z - w0y * hz + ex, -m.djy * w0z * w0x + w0x * hz + ey,
+            -m.djz * w0x * w0y + f_start[6])
     return PlantState(state.t_s + dt_s, (px, py, pz), (vx, vy, vz), (qw, qx, qy, qz), (wx, wy, wz),
                       (c1 + g1, c2 + g2, c3 + g3, c4 + g4), on_ground, (dvx * inv_dt, dvy * inv_dt, dvz * inv_dt),
-                      charge, current)
+                      charge, current), zeta
 
 
 def specific_force_body_m_s2(vehicle: Vehicle | PlantModel, state: PlantState) -> Vec3:
@@ -245,38 +259,6 @@ def specific_force_body_m_s2(vehicle: Vehicle | PlantModel, state: PlantState) -
     c = -m.drag_k * math.sqrt(vx * vx + vy * vy + vz * vz)
     dx, dy, dz = q_rotate_inv(state.q, (c * vx, c * vy, c * vz))
     return (dx + jx, dy + jy, dz + jz - thrust * m.inv_mass)
-
-
-def total_disturbance_nm(vehicle: Vehicle | PlantModel, state: PlantState, ext_torque_nm: Vec3,
-                         motor_cmd: tuple[float, ...] | list[float] | None = None) -> Vec3:
-    """Paper's total disturbance zeta = -w x J w + G_a + xi, body FRD, N m.
-
-    G_a is the rotor gyroscopic torque -w x H_r; with ``motor_cmd`` given it
-    also includes the rotor-acceleration reaction J_r sum(s_i dOmega_i/dt) e3
-    (zero when tau_m == 0), with the rotors' actual acceleration at ``state``:
-    the lag's, or what the motor's torque allows (sitl/plant/motor.py), toward
-    the command times the top speed the battery leaves. This is what an ESO fed
-    the allocator's torque (thrust moments + k_m drag torques) should estimate.
-    """
-    m = model_for(vehicle)
-    wx, wy, wz = state.rate_rad_s
-    o = state.rotor_speed_rad_s
-    s = m.s
-    hz = -m.j_r * (s[0] * o[0] + s[1] * o[1] + s[2] * o[2] + s[3] * o[3])
-    react = 0.0
-    lim = m.motor
-    if motor_cmd is not None and lim is not None:
-        u = (clip01(motor_cmd[0]), clip01(motor_cmd[1]), clip01(motor_cmd[2]), clip01(motor_cmd[3]))
-        top = m.top_speed_rad_s(state.charge, u, o)
-        react = m.j_r * motor.reaction_accel(lim, o, (u[0] * top, u[1] * top, u[2] * top, u[3] * top), s)
-    elif motor_cmd is not None and m.tau_m > 0.0:
-        k = m.j_r / m.tau_m
-        react = k * sum(s[i] * (clip01(motor_cmd[i]) * m.omega_max - o[i]) for i in range(4))
-    return (
-        -m.djx * wy * wz - wy * hz + ext_torque_nm[0],
-        -m.djy * wz * wx + wx * hz + ext_torque_nm[1],
-        -m.djz * wx * wy + react + ext_torque_nm[2],
-    )
 
 
 def hover_state(vehicle: Vehicle | PlantModel, altitude_m: float, q: Quat = QUAT_IDENTITY,

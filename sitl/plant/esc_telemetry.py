@@ -7,8 +7,9 @@ answers ``report`` at a sample's time with, per rotor:
 1. the true speed ``delay_s`` earlier, interpolated linearly between the
    recorded steps (the earliest recorded one before the history starts);
 2. in mechanical rpm, Omega 60 / (2 pi), plus white noise of std
-   ``rpm_noise`` from the telemetry's own seeded stream (four draws a
-   report, always, so the stream does not depend on what the rotors do);
+   ``rpm_noise`` from the telemetry's own seeded stream (sitl/plant/sensors.py
+   ``Normals``, stream ``NOISE_STREAM``; four draws a report, always, so the
+   stream does not depend on what the rotors do);
 3. with ``motor_poles`` > 0, quantised as bidirectional DShot carries it
    (``dshot_rpm``): the ESC sends its electrical period in microseconds as
    a 9-bit mantissa and a 3-bit left shift, the flight controller turns it
@@ -25,16 +26,17 @@ and ESC_STATUS.rpm defines it, not the eRPM on the wire.
 from __future__ import annotations
 
 import math
-import random
 from collections import deque
 
 from autopilot.core.vehicle import EscTelemetrySpec
+from sitl.plant.sensors import Normals
 from sitl.plant.state import Vec4
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 Rpm4 = tuple[int, int, int, int]
 _MANTISSA_MAX = 511  # 9 bits
 _SHIFT_MAX = 7  # 3 bits; the code 0x0fff (shift 7, mantissa 511) means "stopped"
+NOISE_STREAM = 1  # the sensor noise is stream 0 of the same seed
 
 
 def dshot_rpm(rpm: float, pole_pairs: int) -> float:
@@ -46,10 +48,8 @@ def dshot_rpm(rpm: float, pole_pairs: int) -> float:
     if rpm <= 0.0:
         return 0.0
     period_us = int(60e6 / (rpm * pole_pairs))
-    shift = 0
-    while period_us > _MANTISSA_MAX:
-        period_us >>= 1
-        shift += 1
+    shift = period_us.bit_length() - 9 if period_us > _MANTISSA_MAX else 0  # halvings until it fits 9 bits
+    period_us >>= shift
     if period_us == 0 or shift > _SHIFT_MAX or (shift == _SHIFT_MAX and period_us == _MANTISSA_MAX):
         return 0.0
     p = period_us << shift
@@ -66,7 +66,7 @@ class EscTelemetry:
         self.delay_s = float(spec.delay_s)
         self.noise_rpm = float(spec.rpm_noise)
         self.pole_pairs = int(spec.motor_poles) // 2
-        self._rng = random.Random(f"esc-telemetry/{seed}")
+        self._normals = Normals(seed, NOISE_STREAM)
         self._history: deque[tuple[float, Vec4]] = deque()
 
     def record(self, t_s: float, speeds: Vec4) -> None:
@@ -98,16 +98,18 @@ class EscTelemetry:
     def report(self, t_s: float) -> Rpm4:
         """The rpm the ESCs report at ``t_s``: the speeds ``delay_s`` before it, noisy and quantised."""
         speeds = self.true_speeds(t_s - self.delay_s)
-        gauss, noise, pairs = self._rng.gauss, self.noise_rpm, self.pole_pairs
+        pairs, sd = self.pole_pairs, self.noise_rpm
+        z = self._normals.take(4)
+        if not pairs:  # no DShot quantisation: unrolled, every sample pays for it
+            w1, w2, w3, w4 = speeds
+            r1, r2 = round(w1 * RPM_PER_RAD_S + sd * z[0]), round(w2 * RPM_PER_RAD_S + sd * z[1])
+            r3, r4 = round(w3 * RPM_PER_RAD_S + sd * z[2]), round(w4 * RPM_PER_RAD_S + sd * z[3])
+            return (r1 if w1 > 0.0 and r1 > 0 else 0, r2 if w2 > 0.0 and r2 > 0 else 0,
+                    r3 if w3 > 0.0 and r3 > 0 else 0, r4 if w4 > 0.0 and r4 > 0 else 0)
         out = []
-        for w in speeds:
-            rpm = w * RPM_PER_RAD_S
-            n = gauss(0.0, noise) if noise > 0.0 else 0.0
+        for w, n in zip(speeds, z):
             if w <= 0.0:
                 out.append(0)
                 continue
-            rpm += n
-            if pairs:
-                rpm = dshot_rpm(rpm, pairs)
-            out.append(max(0, round(rpm)))
+            out.append(max(0, round(dshot_rpm(w * RPM_PER_RAD_S + sd * n, pairs))))
         return (out[0], out[1], out[2], out[3])

@@ -170,9 +170,29 @@ def lag_within(lim: MotorLimits, c: float, g0: float, g1: float, it: float) -> b
 
 def begin(lim: MotorLimits, o: float, g: float, it: float, e_step: float) -> tuple[float, float, bool, bool]:
     """``start`` and whether the lag stays within the limits to the step's end (``e_step`` = e^(-dt/tau_m)):
-    (dOmega/dt, Q, within now, within all step). A step all four rotors keep within is the idealised one."""
-    d, q, free = start(lim, o, g, it)
-    return d, q, free, free and lag_within(lim, o - g, g, g * e_step, it)
+    (dOmega/dt, Q, within now, within all step). A step all four rotors keep within is the idealised one.
+    Every rotor asks this every step: the lagged case is ``start`` then ``lag_within``, inlined."""
+    if lim.instant:
+        d, q, free = start(lim, o, g, it)
+        return d, q, free, free and lag_within(lim, o - g, g, g * e_step, it)
+    kd, jr, q_hi, q_lo = lim.k_drag, lim.j_r, lim.q_max, lim.q_min
+    qd = kd * o * o
+    d = g * it
+    q = jr * d + qd
+    if q > q_hi:
+        return (q_hi - qd) * lim.inv_jr, q_hi, False, False
+    if q < q_lo:
+        return (q_lo - qd) * lim.inv_jr, q_lo, False, False
+    c = o - g
+    g1 = g * e_step
+    o1 = c + g1
+    q1 = jr * (g1 * it) + kd * o1 * o1
+    if not q_lo <= q1 <= q_hi:
+        return d, q, True, False
+    o0, os = c + g, lim.o_star  # (lag_within's start, as it rounds)
+    if o0 < os < o1 or o1 < os < o0:
+        return d, q, True, jr * (c - os) * lim.inv_tau + kd * os * os >= q_lo
+    return d, q, True, True
 
 
 def rotor_path(lim: MotorLimits, c: float, g: float, q: float, free: bool, e_half: float, e_full: float,

@@ -20,7 +20,7 @@ reads the specific force, body FRD); noise figures come from
 
 The draws come from numpy's PCG64 in batches (``Normals``), turned into
 plain floats, so no np.float64 leaks into the tuples and message packing
-downstream. Zero noise draws nothing and returns the truth exactly.
+downstream. A vehicle with no noise at all draws nothing and returns the truth exactly.
 """
 
 from __future__ import annotations
@@ -60,33 +60,29 @@ class Normals:
     """Standard normal draws for one sensor model, seeded: numpy's PCG64 in batches of ``BATCH``, kept as
     a list of plain floats (no np.float64 leaks into the readings or the messages packed from them).
     A draw costs ~0.1 us against random.gauss's ~0.7 us; a 500 Hz sample with noise and bias walk takes
-    13 of them."""
+    13 of them, taken in one call."""
 
     BATCH = 4096
 
     __slots__ = ("_gen", "_buf", "_i")
 
-    def __init__(self, seed: int) -> None:
-        self._gen = np.random.Generator(np.random.PCG64(seed))
+    def __init__(self, seed: int, stream: int = 0) -> None:
+        # Stream 0 is the sensor noise's, as it always was; another stream is its own independent sequence.
+        bits = np.random.PCG64(seed) if stream == 0 else np.random.PCG64(np.random.SeedSequence(seed,
+                                                                                                 spawn_key=(stream,)))
+        self._gen = np.random.Generator(bits)
         self._buf: list[float] = []
         self._i = 0
 
-    def three(self, std: float) -> Vec3:
+    def take(self, n: int) -> list[float]:
+        """The next ``n`` standard normal draws (at most ``BATCH``)."""
         i = self._i
         buf = self._buf
-        if i + 3 > len(buf):
+        if i + n > len(buf):
             buf = self._buf = self._gen.standard_normal(self.BATCH).tolist()
             i = 0
-        self._i = i + 3
-        return (buf[i] * std, buf[i + 1] * std, buf[i + 2] * std)
-
-    def one(self, std: float) -> float:
-        i = self._i
-        if i >= len(self._buf):
-            self._buf = self._gen.standard_normal(self.BATCH).tolist()
-            i = 0
-        self._i = i + 1
-        return self._buf[i] * std
+        self._i = i + n
+        return buf[i:i + n]
 
 
 class SensorModel:
@@ -104,6 +100,10 @@ class SensorModel:
         self._field = earth_field_ned_gauss
         self._gyro_bias = [0.0, 0.0, 0.0]
         self._accel_bias = [0.0, 0.0, 0.0]
+        # No noise at all (the idealised IMU): no draws, the readings the truth itself.
+        self._quiet = not (noise.gyro_noise_rad_s > 0.0 or noise.gyro_bias_walk_rad_s2 > 0.0
+                           or noise.accel_noise_m_s2 > 0.0 or noise.accel_bias_walk_m_s3 > 0.0
+                           or noise.baro_noise_m > 0.0)
 
     @property
     def gyro_bias_rad_s(self) -> Vec3:
@@ -114,19 +114,6 @@ class SensorModel:
     def accel_bias_m_s2(self) -> Vec3:
         b = self._accel_bias
         return (b[0], b[1], b[2])
-
-    def _walk(self, bias: list[float], walk: float, dt_s: float) -> None:
-        if walk > 0.0 and dt_s > 0.0:
-            a, b, c = self._normals.three(walk * math.sqrt(dt_s))
-            bias[0] += a
-            bias[1] += b
-            bias[2] += c
-
-    def _noisy(self, truth: Vec3, bias: list[float], std: float) -> Vec3:
-        if std > 0.0:
-            a, b, c = self._normals.three(std)
-            return (truth[0] + bias[0] + a, truth[1] + bias[1] + b, truth[2] + bias[2] + c)
-        return (truth[0] + bias[0], truth[1] + bias[1], truth[2] + bias[2])
 
     @property
     def chip(self) -> ImuChip | None:
@@ -147,19 +134,36 @@ class SensorModel:
         if not (0.0 <= dt_s < math.inf):
             raise ValueError(f"sensor dt_s must be finite and >= 0, got {dt_s!r}")
         n = self._noise
-        # Fixed draw order (walks, then white noise) keeps a seed's stream stable.
-        self._walk(self._gyro_bias, n.gyro_bias_walk_rad_s2, dt_s)
-        self._walk(self._accel_bias, n.accel_bias_walk_m_s3, dt_s)
+        gb, ab = self._gyro_bias, self._accel_bias
         gyro_t, accel_t = state.rate_rad_s, specific_force_body_m_s2(vehicle, state)
         chip = self._chip if vehicle is self._model else self._chip_for(vehicle)
         if chip is not None:
             gyro_t, accel_t = chip.measure(gyro_t, accel_t, state.rotor_speed_rad_s, dt_s)
-        gyro = self._noisy(gyro_t, self._gyro_bias, n.gyro_noise_rad_s)
-        accel = self._noisy(accel_t, self._accel_bias, n.accel_noise_m_s2)
+        alt = self._home_alt_m - state.pos_ned_m[2]
+        if self._quiet:
+            gyro = (gyro_t[0] + gb[0], gyro_t[1] + gb[1], gyro_t[2] + gb[2])
+            accel = (accel_t[0] + ab[0], accel_t[1] + ab[1], accel_t[2] + ab[2])
+            baro_alt = alt
+        else:
+            # One fixed draw order whatever is zero (gyro walk, accel walk, gyro noise, accel noise, baro),
+            # so a seed's stream does not depend on the noise settings; one call for all 13.
+            z = self._normals.take(13)
+            if dt_s > 0.0:
+                root = math.sqrt(dt_s)
+                wg, wa = n.gyro_bias_walk_rad_s2 * root, n.accel_bias_walk_m_s3 * root
+                gb[0] += wg * z[0]
+                gb[1] += wg * z[1]
+                gb[2] += wg * z[2]
+                ab[0] += wa * z[3]
+                ab[1] += wa * z[4]
+                ab[2] += wa * z[5]
+            sg, sa = n.gyro_noise_rad_s, n.accel_noise_m_s2
+            gyro = (gyro_t[0] + gb[0] + sg * z[6], gyro_t[1] + gb[1] + sg * z[7], gyro_t[2] + gb[2] + sg * z[8])
+            accel = (accel_t[0] + ab[0] + sa * z[9], accel_t[1] + ab[1] + sa * z[10],
+                     accel_t[2] + ab[2] + sa * z[11])
+            baro_alt = alt + n.baro_noise_m * z[12]
         if chip is not None:
             gyro, accel = chip.clip(gyro, accel)
-        alt = self._home_alt_m - state.pos_ned_m[2]
-        baro_alt = alt + self._normals.one(n.baro_noise_m) if n.baro_noise_m > 0.0 else alt
         return ImuSample(
             gyro_rad_s=gyro,
             accel_m_s2=accel,

@@ -88,7 +88,7 @@ class SimPlant:
         ext = (disturbance_torque_nm(dist, self.inertia, self.k * self.dt_s + self.disturbance_phase_s)
                if dist.kind != "none" else ZERO3)
         # The paper's total disturbance at this state (eq 6), logged so the ESO can be judged.
-        self.last_zeta_nm = plant.total_disturbance_nm(self.model, self.state, ext, motors)
-        self.state = plant.step(self.model, self.state, motors, ext, self.dt_s, self.substeps)
+        self.state, self.last_zeta_nm = plant.step_zeta(self.model, self.state, motors, ext, self.dt_s,
+                                                        self.substeps)
         self.k += 1
         return motors

@@ -63,8 +63,9 @@ class RotorVibration:
         for x, y in zip(model.rx, model.ry):
             r = math.hypot(x, y)
             arms.append((y / r, -x / r) if r > 0.0 else (0.0, 0.0))  # across the arm, in body x-y
-        # Per rotor: imbalance, whether it turns from x towards -y (sigma = -1: s = +1), the across-arm axis.
-        self.rotors = tuple((b, s > 0, ax, ay) for b, s, (ax, ay) in zip(imbalance, model.s, arms))
+        # Per rotor: imbalance, the sense sigma = -s it turns in (seen in body x-y), the across-arm axis.
+        self.rotors = tuple((b, -1.0 if s > 0 else 1.0, ax, ay)
+                            for b, s, (ax, ay) in zip(imbalance, model.s, arms))
         self.speeds: Vec4 | None = None  # at the previous sample
 
     def advance(self, speeds: Vec4, dt_s: float) -> None:
@@ -88,37 +89,59 @@ class RotorVibration:
         """
         blades, inv_h2 = self.blades, self.inv_hover2
         tan, cos, sin = math.tan, math.cos, math.sin
-        ik = 1.0 / lpf.k if lpf is not None else 0.0
         hh = 0.5 * h_s
         one_r = one_i = 0.0  # sum of b r^2 e^(j sigma phi) (filtered): the rotor tones, in-plane
         bp = 0.0  # sum of r^2 cos(B phi) (filtered): the blade-pass tones, along z
         arm_r = arm_i = 0.0  # the same, each about its arm's across axis
-        for w, p, (b, ccw, ax, ay) in zip(speeds, self.phase, self.rotors):
-            if w <= 0.0:
-                continue
-            r2 = w * w * inv_h2
-            c, s = cos(p), sin(p)
-            if blades == 2:
-                cb, sb = c * c - s * s, 2.0 * c * s
-            else:
-                cb, sb = cos(blades * p), sin(blades * p)
-            if ik:
-                x = tan(w * hh) * ik
+        if lpf is not None and blades == 2:  # the shipped chip: a filter and two-blade props, the hot case
+            ik = 1.0 / lpf.k
+            for w, p, (b, sigma, ax, ay) in zip(speeds, self.phase, self.rotors):
+                if w <= 0.0:
+                    continue
+                r2 = w * w * inv_h2
+                c, s = cos(p), sin(p)
+                t = tan(w * hh)
+                x = t * ik
                 x2 = x * x
                 d = b * r2 / (1.0 + x2 * x2)
                 hr, hi = (1.0 - x2) * d, -SQRT2 * x * d
-                c, s = hr * c - hi * s, hr * s + hi * c
-                x = tan(blades * w * hh) * ik
-                x2 = x * x
-                cb = r2 * ((1.0 - x2) * cb + SQRT2 * x * sb) / (1.0 + x2 * x2)
-            else:
-                c, s = b * r2 * c, b * r2 * s
-                cb = r2 * cb
-            one_r += c
-            one_i += -s if ccw else s
-            bp += cb
-            arm_r += cb * ax
-            arm_i += cb * ay
+                one_r += hr * c - hi * s
+                one_i += sigma * (hr * s + hi * c)
+                u = 1.0 - t * t  # tan(2 a) = 2 tan(a) / (1 - tan(a)^2): one tan for both tones
+                if u != 0.0:
+                    x = 2.0 * t / u * ik
+                    x2 = x * x
+                    cb = r2 * ((1.0 - x2) * (c * c - s * s) + SQRT2 * x * (2.0 * c * s)) / (1.0 + x2 * x2)
+                else:  # the blade-pass tone exactly at half the internal rate: the filter's zero
+                    cb = 0.0
+                bp += cb
+                arm_r += cb * ax
+                arm_i += cb * ay
+        else:
+            ik = 1.0 / lpf.k if lpf is not None else 0.0
+            for w, p, (b, sigma, ax, ay) in zip(speeds, self.phase, self.rotors):
+                if w <= 0.0:
+                    continue
+                r2 = w * w * inv_h2
+                c, s = cos(p), sin(p)
+                cb, sb = cos(blades * p), sin(blades * p)
+                if ik:
+                    x = tan(w * hh) * ik
+                    x2 = x * x
+                    d = b * r2 / (1.0 + x2 * x2)
+                    hr, hi = (1.0 - x2) * d, -SQRT2 * x * d
+                    c, s = hr * c - hi * s, hr * s + hi * c
+                    x = tan(blades * w * hh) * ik
+                    x2 = x * x
+                    cb = r2 * ((1.0 - x2) * cb + SQRT2 * x * sb) / (1.0 + x2 * x2)
+                else:
+                    c, s = b * r2 * c, b * r2 * s
+                    cb = r2 * cb
+                one_r += c
+                one_i += sigma * s
+                bp += cb
+                arm_r += cb * ax
+                arm_i += cb * ay
         g_xy, a_xy, z = lanes
         acc, gyr, ratio = self.accel, self.gyro, self.ratio
         # -j (one_r + j one_i) = one_i - j one_r
