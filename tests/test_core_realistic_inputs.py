@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import random
 
 import pytest
 
@@ -100,8 +101,9 @@ def test_the_rpm_fit_finds_a_first_order_rotors_lag_and_ignores_a_steady_hover(t
     assert fit.tau_s == pytest.approx(tau_s, rel=0.02)
 
 
-def test_the_multiple_model_estimate_picks_the_lag_the_rate_shows() -> None:
-    lp = lowpass_coefficients(25.0, 1.0 / DT_S)
+@pytest.mark.parametrize("cutoff_hz", [25.0, 0.0])  # 0: the gyro low-pass off, its pass-through (1, 0, 0, 0, 0)
+def test_the_multiple_model_estimate_picks_the_lag_the_rate_shows(cutoff_hz: float) -> None:
+    lp = lowpass_coefficients(cutoff_hz, 1.0 / DT_S)
     j = (0.00653, 0.00653, 0.01)
     est = LagEstimator(j, prior_s=0.025)
     est.retune(DT_S, lp)
@@ -118,6 +120,46 @@ def test_the_multiple_model_estimate_picks_the_lag_the_rate_shows() -> None:
         est.push_torque((0.0, torque, 0.0))
         acting += a * (torque - acting)
     assert est.lag_s == pytest.approx(true_tau, abs=0.006)
+
+
+def collective_flight(true_tau: float, commands, seed: int = 1) -> LagEstimator:  # type: ignore[no-untyped-def]
+    """A LagEstimator told 25 ms flown on rotors of ``true_tau`` by ``commands(k)`` (four fractions): the
+    accelerometer z reads -k sum r^2 (r the rotors as the commands before the last left them, the timing
+    thrust_lag.py compares), plus white noise of 0.2 m/s^2 (four times config/vehicle.yaml's) and a 180 Hz
+    tone of 6 m/s^2 (the blade-pass tones along z there: 3 m/s^2 per rotor at hover); the gyro reads
+    nothing (roll and pitch give no evidence)."""
+    lp = lowpass_coefficients(25.0, 1.0 / DT_S)
+    est = LagEstimator((0.00653, 0.00653, 0.01), prior_s=0.025)
+    est.retune(DT_S, lp)
+    a = 1.0 - math.exp(-DT_S / true_tau)
+    rng = random.Random(seed)
+    rotors = list(commands(0))
+    before = list(rotors)
+    for k in range(1000):
+        accel_z = -9.0 * sum(r * r for r in before) - 0.2 * rng.gauss(0.0, 1.0) + 6.0 * math.sin(
+            2.0 * math.pi * 180.0 * k * DT_S)
+        est.update((0.0, 0.0, 0.0), accel_z)
+        u = commands(k)
+        est.push_motors(u)
+        before = list(rotors)
+        rotors = [r + a * (c - r) for r, c in zip(rotors, u)]
+    return est
+
+
+@pytest.mark.parametrize("true_tau", [0.04, 0.05])
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_collective_channel_reads_the_lag_off_a_climb(true_tau: float, seed: int) -> None:
+    """A hover at 0.52 and a climb at 0.75 from 1 s, as before the paper's flip: the lag is read off the climb."""
+    est = collective_flight(true_tau, lambda k: (0.52,) * 4 if k < 500 else (0.75,) * 4, seed)
+    assert est.lag_s == pytest.approx(true_tau, abs=0.006)
+
+
+def test_the_collective_channel_waits_in_a_hover_and_ignores_a_differential_move() -> None:
+    hover = collective_flight(0.05, lambda k: (0.52, 0.521, 0.519, 0.52))
+    assert hover.lag_s == 0.025
+    # A flip's torque: the rotors told 0.4 apart, the collective unchanged (their limits would bend it).
+    flip = collective_flight(0.05, lambda k: (0.52,) * 4 if k < 500 else (0.8, 0.3, 0.8, 0.3)[::1 - 2 * (k // 50 % 2)])
+    assert flip.lag_s == 0.025
 
 
 def test_esc_status_from_the_sitl_decodes_on_the_fast_path_and_garbage_does_not() -> None:

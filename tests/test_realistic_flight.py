@@ -59,8 +59,11 @@ def test_a_plant_lag_the_controller_does_not_know_with_esc_telemetry(lag_s: floa
         assert m.rms_rate_error_rad_s < 0.4
 
 
-def test_a_faster_plant_lag_without_telemetry() -> None:
-    for m in flights(scenario(telemetry=False, motor_time_constant_s=0.015)):
+@pytest.mark.parametrize("lag_s", [0.015, 0.035, 0.05])
+def test_a_plant_lag_the_controller_does_not_know_without_telemetry(lag_s: float) -> None:
+    """The in-flight estimate reads the lag off the climb before the rotation (autopilot/core/thrust_lag.py):
+    told 25 ms, a 50 ms rotor flew RMS 0.89 rad/s before it, 0.24 told the truth."""
+    for m in flights(scenario(telemetry=False, motor_time_constant_s=lag_s)):
         assert m.rms_rate_error_rad_s < 0.6
 
 

@@ -214,7 +214,7 @@ class FlightCore:
             if dt_s != self._lag_dt_s:
                 lag_est.retune(dt_s, filters.lowpass)
                 self._lag_dt_s = dt_s
-            if lag_est.update(g_f):
+            if lag_est.update(g_f, a[2]):
                 self.motors.set_config(dataclasses.replace(self.motor_config, tau_s=lag_est.lag_s))
         # One RateInput per core, refilled: the controllers read it during update and keep no reference.
         ri = self._rate_input
@@ -249,6 +249,8 @@ class FlightCore:
         cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
         if rotors is not None:
             self._rpm_fit.push_command(cmd)
+        elif lag_est is not None:
+            lag_est.push_motors(cmd)
         acting = self.allocator.torque_of(thrusts)
         acting = (acting[0], acting[1], acting[2] + yaw_react_nm)
         if self._observer:  # the observer sees the torque through the gyro's low-pass (gyro_filter.py)

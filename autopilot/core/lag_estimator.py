@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 
 from autopilot.core.frames import Vec3
+from autopilot.core.thrust_lag import ThrustLagScore
 
 CANDIDATES_S = (0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06)
 PRIOR_S = 0.02  # with no lag configured, until the evidence decides: a hobby rotor's (instant ones tumble)
@@ -41,7 +42,7 @@ class LagEstimator:
     """Candidate lags for roll and pitch, scored on the filtered gyro's second differences."""
 
     __slots__ = ("candidates_s", "_inv_j", "_lp", "_s", "_x", "_xp", "_y1", "_y2", "_score", "_spread", "_alpha",
-                 "_dt_s", "_keep", "choice", "_n", "_tf", "_cache")
+                 "_dt_s", "_keep", "choice", "_n", "_tf", "_cache", "_thrust")
 
     def __init__(self, inertia_kg_m2: Vec3, prior_s: float = 0.0) -> None:
         """``prior_s``: the configured lag, flown until the evidence decides (0: none configured, PRIOR_S)."""
@@ -54,6 +55,7 @@ class LagEstimator:
         self._keep = 0.0
         self._cache: dict[float, tuple[list[float], float]] = {}
         self.choice = self.candidates_s.index(prior)  # the prior until the evidence decides
+        self._thrust = ThrustLagScore(len(self.candidates_s))
         self.reset()
 
     @property
@@ -72,6 +74,7 @@ class LagEstimator:
         self._score = [0.0] * n
         self._spread = 0.0
         self._n = 0
+        self._thrust.reset()
 
     def retune(self, dt_s: float, lowpass: tuple[float, float, float, float, float]) -> None:
         """Coefficients for ``dt_s`` (cached: a lossy link alternates between one and two periods)."""
@@ -87,17 +90,25 @@ class LagEstimator:
 
     def push_torque(self, torque_nm: Vec3) -> None:
         """The torque the allocator fitted for the coming interval (before any modelled lag)."""
-        b0, _, _, a1, a2 = self._lp  # the gyro's low-pass (b1 = 2 b0, b2 = b0), direct form I as there
+        # The gyro's low-pass, direct form I as there; in full, for its pass-through (1, 0, 0, 0, 0) too.
+        b0, b1, b2, a1, a2 = self._lp
         x0, x1 = torque_nm[0], torque_nm[1]
         p0, q0, r0, t0, p1, q1, r1, t1 = self._s
-        y0 = b0 * (x0 + p0 + p0 + q0) - a1 * r0 - a2 * t0
-        y1 = b0 * (x1 + p1 + p1 + q1) - a1 * r1 - a2 * t1
+        y0 = b0 * x0 + b1 * p0 + b2 * q0 - a1 * r0 - a2 * t0
+        y1 = b0 * x1 + b1 * p1 + b2 * q1 - a1 * r1 - a2 * t1
         self._s = (x0, p0, y0, r0, x1, p1, y1, r1)
         self._tf = (y0, y1)
 
-    def update(self, rate_f_rad_s: Vec3) -> bool:
-        """One filtered gyro sample, at the end of the interval the last pushed torque acted over. True when the
-        choice changed."""
+    def push_motors(self, cmd: tuple[float, float, float, float]) -> None:
+        """The motor commands sent this step (the collective channel, autopilot/core/thrust_lag.py)."""
+        self._thrust.push_motors(cmd)
+
+    def update(self, rate_f_rad_s: Vec3, accel_z_m_s2: float = math.nan) -> bool:
+        """One filtered gyro sample, at the end of the interval the last pushed torque acted over, and the
+        same sample's specific force along body z (nan: none). True when the choice changed.
+
+        Roll and pitch decide once their torque has told the candidates apart; until then the collective
+        does, from the climb that comes before a flip's rotation (the two never take turns)."""
         y = (rate_f_rad_s[0], rate_f_rad_s[1])
         y1, y2 = self._y1, self._y2
         x, xp = self._x, self._xp
@@ -132,10 +143,16 @@ class LagEstimator:
                     hi = p2 if p2 > hi else hi
             self._spread = keep * self._spread + (hi - lo)
             self._n += 1
+            self._thrust.update(accel_z_m_s2, self._alpha, keep, self._lp)
             if self._n > 10 and self._spread > EVIDENCE * min(score):
                 best = min(range(len(score)), key=score.__getitem__)
                 cur = self.choice
                 if best != cur and score[best] < SWITCH_MARGIN * score[cur]:
+                    self.choice = best
+                    changed = True
+            elif self._n > 10:
+                best = self._thrust.choose(self.choice, keep)
+                if best != self.choice:
                     self.choice = best
                     changed = True
         self._y2, self._y1 = y1, y
