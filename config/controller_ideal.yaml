@@ -12,5 +12,6 @@ gyro_filter:
   rpm_harmonics: 0   # IMU_GYRO_DNF_EN 0: no rotor-speed notches
 adrc:
   motor_lead_tau_s: 0.0  # the deadbeat lead: rotors that accelerate as hard as asked reach the target in a step
+  motor_lead_gain_max: 0.0  # unbounded (MOT_LEAD_GMAX 0): a noiseless IMU gives the deadbeat lead nothing to chatter on
   estimate_lag: false    # the lag is told exactly (25 ms, or none on the lag-free scenarios)
 flip_ff_preview_s: 0.008  # rotors that answer in a step need less preview than the realistic ones' 16 ms

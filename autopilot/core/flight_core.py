@@ -256,7 +256,12 @@ class FlightCore:
         if self._observer:  # the observer sees the torque through the gyro's low-pass (gyro_filter.py)
             acting = filters.torque(acting)
             if lag_est is not None:
-                lag_est.push_torque(alloc.torque_nm)
+                # The torque of the commands as sent, lead included, as rotors that answered at once would give
+                # it: the candidates' lags then stand for the rotors' own (the allocator's torque, before the
+                # lead, read a 50 ms rotor as 30-40 ms).
+                t = self.vehicle.rotor_thrust_max_n
+                u1, u2, u3, u4 = cmd
+                lag_est.push_torque(self.allocator.torque_of((t * u1 * u1, t * u2 * u2, t * u3 * u3, t * u4 * u4)))
         self.controller.push_delivered(alloc.torque_nm, acting)
         return CoreOutput(cmd, torque, alloc, q, z_m, vz_m_s, ref.q_d, ref.rate_d_rad_s,
                           self.controller.zeta_hat_nm, True)

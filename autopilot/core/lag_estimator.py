@@ -29,6 +29,8 @@ from __future__ import annotations
 import math
 
 from autopilot.core.frames import Vec3
+from autopilot.core.gyro_filter import lowpass_coefficients
+from autopilot.core.thrust_lag import CUTOFF_HZ as THRUST_CUTOFF_HZ
 from autopilot.core.thrust_lag import ThrustLagScore
 
 CANDIDATES_S = (0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06)
@@ -42,18 +44,18 @@ class LagEstimator:
     """Candidate lags for roll and pitch, scored on the filtered gyro's second differences."""
 
     __slots__ = ("candidates_s", "_inv_j", "_lp", "_s", "_x", "_xp", "_y1", "_y2", "_score", "_spread", "_alpha",
-                 "_dt_s", "_keep", "choice", "_n", "_tf", "_cache", "_thrust")
+                 "_dt_s", "_keep", "choice", "_n", "_tf", "_cache", "_thrust", "_lp_z")
 
     def __init__(self, inertia_kg_m2: Vec3, prior_s: float = 0.0) -> None:
         """``prior_s``: the configured lag, flown until the evidence decides (0: none configured, PRIOR_S)."""
         prior = prior_s if prior_s > 0.0 else PRIOR_S
         self.candidates_s = tuple(sorted(set(CANDIDATES_S) | {prior}))
         self._inv_j = (1.0 / inertia_kg_m2[0], 1.0 / inertia_kg_m2[1])
-        self._lp = (1.0, 0.0, 0.0, 0.0, 0.0)
+        self._lp = self._lp_z = (1.0, 0.0, 0.0, 0.0, 0.0)
         self._dt_s = -1.0
         self._alpha: list[float] = []
         self._keep = 0.0
-        self._cache: dict[float, tuple[list[float], float]] = {}
+        self._cache: dict[float, tuple[list[float], float, tuple[float, float, float, float, float]]] = {}
         self.choice = self.candidates_s.index(prior)  # the prior until the evidence decides
         self._thrust = ThrustLagScore(len(self.candidates_s))
         self.reset()
@@ -84,8 +86,8 @@ class LagEstimator:
             if len(self._cache) >= 16:
                 self._cache.clear()
             hit = self._cache[dt_s] = ([1.0 if t <= 0.0 else 1.0 - math.exp(-dt_s / t) for t in self.candidates_s],
-                                       math.exp(-dt_s / MEMORY_S))
-        self._alpha, self._keep = hit
+                                       math.exp(-dt_s / MEMORY_S), lowpass_coefficients(THRUST_CUTOFF_HZ, 1.0 / dt_s))
+        self._alpha, self._keep, self._lp_z = hit
         self._dt_s = dt_s
 
     def push_torque(self, torque_nm: Vec3) -> None:
@@ -143,14 +145,14 @@ class LagEstimator:
                     hi = p2 if p2 > hi else hi
             self._spread = keep * self._spread + (hi - lo)
             self._n += 1
-            self._thrust.update(accel_z_m_s2, self._alpha, keep, self._lp)
+            self._thrust.update(accel_z_m_s2, self._alpha, keep, self._lp_z)
             if self._n > 10 and self._spread > EVIDENCE * min(score):
                 best = min(range(len(score)), key=score.__getitem__)
                 cur = self.choice
                 if best != cur and score[best] < SWITCH_MARGIN * score[cur]:
                     self.choice = best
                     changed = True
-            elif self._n > 10:
+            if self._n > 10 and not changed:
                 best = self._thrust.choose(self.choice, keep)
                 if best != self.choice:
                     self.choice = best

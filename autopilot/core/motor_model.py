@@ -9,7 +9,9 @@ rotors really produce, or the lag is read as disturbance):
 2. Optionally lead the command so the modelled rotors reach the allocator's
    target with a faster effective time constant ``lead_tau_s`` (0 = in one
    step, >= tau_m = no lead): u = m + (alpha_e / alpha) (target - m),
-   clipped to [0, 1]. This is not in the paper; without it a 25 ms lag costs
+   clipped to [0, 1], the gain alpha_e / alpha at most ``lead_gain_max``
+   (a slow rotor's lead otherwise turns the hover's noise into a limit
+   cycle). This is not in the paper; without it a 25 ms lag costs
    ~w_d_dot * tau_m = 3 rad/s of rate error at every corner of a flip's ramps.
 Speeds: fractions of the top speed (the wire's unit); thrust T_max m^2; the model takes the clipped command.
 3. Say how fast the yaw share may move (``yaw_share_alpha``). A rotor's
@@ -61,6 +63,7 @@ class MotorModelConfig:
     esc_brake: bool = True  # the ESC may pull a rotor down at -Q_max (else it coasts on its drag)
     rpm_delay_steps: int = 1  # a rotor-speed report describes the rotors this many samples back (item 5)
     estimate_lag: bool = True  # tau_s 0: the flight core estimates the lag in flight (lag_estimator.py)
+    lead_gain_max: float = 0.0  # the lead multiplies a command change at most this much; 0: no bound
 
 
 class MotorModel:
@@ -112,8 +115,15 @@ class MotorModel:
         else:
             alpha_e = 1.0 if lead <= 0.0 else 1.0 - math.exp(-dt_s / lead)
             self._lead_gain = alpha_e / self._alpha
+        # The bound (MOT_LEAD_GMAX): the lead multiplies what the law asks, noise included, by its gain, and
+        # past ~3 the hover's commands run into a limit cycle (realistic vehicle, told 50 ms: gain 3.9, std
+        # 0.27 of full scale without ESC telemetry; bounded at 3, 0.010 for any lag of 5-80 ms).
+        cap = self.cfg.lead_gain_max
+        bounded = 0.0 < cap < self._lead_gain
+        if bounded:
+            self._lead_gain = cap
         # Only a one-step (deadbeat) lead lands exactly where the allocator plans.
-        self._deadbeat = self._lead_gain != 1.0 and lead == 0.0
+        self._deadbeat = self._lead_gain != 1.0 and lead == 0.0 and not bounded
         # Reaction torque per unit of speed-fraction change over one step (N m).
         self._react_k = self.cfg.rotor_inertia_kg_m2 * self.cfg.rotor_speed_max_rad_s / dt_s
         # yaw_share_alpha: k T_r = _yaw_k sum(1/m_i), at least tau_m when led; nothing for instant rotors.

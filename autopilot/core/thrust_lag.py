@@ -35,10 +35,11 @@ from __future__ import annotations
 
 import math
 
+CUTOFF_HZ = 10.0  # the accelerometer's and the candidates' low-pass: a lag's step answer lies below it, noise not
 EXCITATION = 0.005  # sum of squared differences of sum r^2 (fractions^2): a hover's is ~5e-4, a climb's ~0.05
 EVIDENCE = 20.0
 SWITCH_MARGIN = 0.9
-DIFFERENTIAL_MAX = 0.1  # command spread (max - min, fractions) above which a sample is not collective
+DIFFERENTIAL_MAX = 0.3  # command spread (max - min, fractions) above which a sample is not collective
 
 Quad = tuple[float, float, float, float]
 

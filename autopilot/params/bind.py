@@ -42,7 +42,7 @@ def controller_config(reg: ParamRegistry, base: ControllerConfig) -> ControllerC
         sat_n_rad_s2=float(g("ADRC_SAT_N")), eso_bandwidth_rad_s=float(g("ADRC_ESO_BW")),
         eso_order=int(g("ADRC_ESO_ORDER")), motor_tau_s=float(g("ADRC_MOTOR_TAU")),
         motor_lead_tau_s=(base.adrc.motor_lead_tau_s if base.adrc.motor_lead_tau_s is not None else 0.0)
-        if int(g("MOT_LEAD_EN")) else None,
+        if int(g("MOT_LEAD_EN")) else None, motor_lead_gain_max=float(g("MOT_LEAD_GMAX")),
         estimate_lag=bool(int(g("ADRC_LAG_EST"))))
 
     def axes(fmt: str, names: tuple[str, ...] = _AXES) -> tuple[float, float, float]:

@@ -51,7 +51,8 @@ def motor_model_config(a: AdrcConfig, model: Vehicle, rate_hz: float) -> MotorMo
     return MotorModelConfig(a.motor_tau_s, a.motor_delay_steps, a.motor_lead_tau_s, model.rotor_inertia_kg_m2,
                             model.rotor_speed_max_rad_s, model.torque_coef_m, defs.MOTOR_YAW_FILTER_SCALE.default,
                             motor_torque_max_nm(model), model.torque_coef_m * model.thrust_coef_n_s2,
-                            model.motor.esc_brake, round(model.esc_telemetry.delay_s * rate_hz), bool(a.estimate_lag))
+                            model.motor.esc_brake, round(model.esc_telemetry.delay_s * rate_hz), bool(a.estimate_lag),
+                            a.motor_lead_gain_max)
 
 
 def make_rate_controller(kind: str, model: Vehicle, cfg: ControllerConfig) -> RateController:

@@ -40,6 +40,7 @@ class AdrcConfig:
     motor_tau_s: float = field_of(_A["motor_tau_s"])
     motor_delay_steps: int = field_of(_A["motor_delay_steps"])
     motor_lead_tau_s: float | None = field_of(_A["motor_lead_tau_s"])
+    motor_lead_gain_max: float = field_of(_A["motor_lead_gain_max"])
     estimate_lag: bool = field_of(_A["estimate_lag"])
 
 

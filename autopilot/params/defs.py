@@ -62,6 +62,8 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("ADRC_SAT_N", 250.0, 1.0, 5000.0, "rad/s^2", "Bounded law eq 11: saturation N of the feedback acceleration"),
     _f("ADRC_MOTOR_TAU", 0.025, 0.0, 0.5, "s", "Rotor lag of the controller's motor model (ESO input and lead)"),
     _i("MOT_LEAD_EN", 1, 0, 1, "1: lead rotor commands so the modelled rotors answer faster (to motor_lead_tau_s)"),
+    _f("MOT_LEAD_GMAX", 3.0, 0.0, 100.0, "norm", "Lead gain bound: a command change is led at most this many times "
+       "over (a slow rotor's lead chatters in hover past ~3); 0: no bound"),
     _i("ATT_CTRL", 0, 0, 1, "Rate controller: 0 ADRC, 1 PID baseline"),
     # Attitude loop (STABILIZED, ALTCTL, level recovery)
     _f("MC_ROLL_P", 6.5, 0.0, 12.0, "1/s", "Roll attitude P: rad/s of rate setpoint per rad of roll error"),
@@ -145,6 +147,7 @@ ADRC_FIELDS: dict[str, FieldSpec] = {
     "motor_tau_s": _fs("ADRC_MOTOR_TAU"),
     "motor_delay_steps": FieldSpec(0, 0, 10, "samples", "modelled command delay"),
     "motor_lead_tau_s": FieldSpec(0.012, 0.0, 1.0, "s", "rotor lag after lead compensation (MOT_LEAD_EN); null: none"),
+    "motor_lead_gain_max": _fs("MOT_LEAD_GMAX"),
     "estimate_lag": FieldSpec(True, doc="estimate the rotor lag in flight (ADRC_LAG_EST)"),
 }
 GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
