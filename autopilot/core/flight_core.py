@@ -220,7 +220,7 @@ class FlightCore:
             if dt_s != self._lag_dt_s:
                 lag_est.retune(dt_s, filters.lowpass)
                 self._lag_dt_s = dt_s
-            if lag_est.update(g_f):
+            if lag_est.update(g_f, a[2]):
                 self.motors.set_config(dataclasses.replace(self.motor_config, tau_s=lag_est.lag_s))
         # One RateInput per core, refilled: the controllers read it during update and keep no reference.
         ri = self._rate_input
@@ -255,12 +255,19 @@ class FlightCore:
         cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
         if rotors is not None:
             self._rpm_fit.push_command(cmd)
+        elif lag_est is not None:
+            lag_est.push_motors(cmd)
         acting = self.allocator.torque_of(thrusts)
         acting = (acting[0], acting[1], acting[2] + yaw_react_nm)
         if self._observer:  # the observer sees the torque through the gyro's low-pass (gyro_filter.py)
             acting = filters.torque(acting)
             if lag_est is not None:
-                lag_est.push_torque(alloc.torque_nm)
+                # The torque of the commands as sent, lead included, as rotors that answered at once would give
+                # it: the candidates' lags then stand for the rotors' own (the allocator's torque, before the
+                # lead, read a 50 ms rotor as 30-40 ms).
+                t = self.vehicle.rotor_thrust_max_n
+                u1, u2, u3, u4 = cmd
+                lag_est.push_torque(self.allocator.torque_of((t * u1 * u1, t * u2 * u2, t * u3 * u3, t * u4 * u4)))
         self.controller.push_delivered(alloc.torque_nm, acting)
         return CoreOutput(cmd, torque, alloc, q, z_m, vz_m_s, ref.q_d, ref.rate_d_rad_s,
                           self.controller.zeta_hat_nm, True)
