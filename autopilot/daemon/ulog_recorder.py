@@ -121,9 +121,11 @@ class UlogRecorder:
     # -- what goes in -----------------------------------------------------------------------------------------
     def message(self, severity: int, text: str) -> None:
         """A STATUSTEXT as said on the links."""
+        if self.file is not None and self.params.version != self._param_version:
+            self._param_changes(self.file)  # a change not yet stepped (SDLOG_MODE -1 ends the file before the text)
         if (self.file is None or self._closing) and self.cmd.armed:  # armed (again): this text opens the file
             self._open(self._now_us())
-        if self.file is not None:
+        if self.file is not None and not (self._closing and self.params.get("SDLOG_MODE") < 0):
             self.file.write(ulog.logging(severity, self._now_us(), text))
             if not self.cmd.armed:
                 self._closing = True  # disarmed: an arming before the next control step gets a file of its own
