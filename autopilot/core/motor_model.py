@@ -2,38 +2,29 @@
 
 Two jobs, one model (paper-notes "ESO": feed the observer the torque the
 rotors really produce, or the lag is read as disturbance):
-1. Predict the torque the rotors deliver over each coming control interval,
-   from the commanded speeds through a first-order lag (time constant tau_m,
-   the exact discrete step alpha = 1 - exp(-dt/tau_m)) and a pure delay of
-   whole samples, and hand that to the ESO.
-2. Optionally lead the command so the modelled rotors reach the allocator's
-   target with a faster effective time constant ``lead_tau_s`` (0 = in one
-   step, >= tau_m = no lead): u = m + (alpha_e / alpha) (target - m),
-   clipped to [0, 1], the gain alpha_e / alpha at most ``lead_gain_max``
-   (a slow rotor's lead otherwise turns the hover's noise into a limit
-   cycle). This is not in the paper; without it a 25 ms lag costs
-   ~w_d_dot * tau_m = 3 rad/s of rate error at every corner of a flip's ramps.
+1. Predict the torque the rotors deliver over each coming control interval, from the commanded speeds
+   through a first-order lag (time constant tau_m, the exact discrete step alpha = 1 - exp(-dt/tau_m)) and
+   a pure delay of whole samples, and hand that to the ESO.
+2. Optionally lead the command so the modelled rotors reach the allocator's target with a faster effective
+   time constant ``lead_tau_s`` (0 = in one step, >= tau_m = no lead): u = m + (alpha_e / alpha) (target - m),
+   clipped to [0, 1], its gain at most ``lead_gain_max``. This is not in the paper; without it a 25 ms
+   lag costs ~w_d_dot * tau_m = 3 rad/s of rate error at every corner of a flip's ramps.
 Speeds: fractions of the top speed (the wire's unit); thrust T_max m^2; the model takes the clipped command.
-3. Say how fast the yaw share may move (``yaw_share_alpha``). A rotor's
-   yaw torque is its drag k_m T plus the reaction J_r dOmega/dt of spinning
-   it up, the larger part of any change faster than ~7 rad/s at hover: a
-   yaw share moving the drag torque by d(tau) delivers (1 + T_r s) d(tau),
-   T_r = J_r Omega_max sum(1/m_i) / (8 k_m T_max) (0.14 s at hover). Through
-   the motor lag only, the yaw loop ran at 5.6x its design gain above
-   ~40 rad/s and one step of unmodelled delay left a ~60 Hz limit cycle; the
-   share goes through 1 / (1 + k T_r s) (k = ``yaw_filter_scale``, 2), so the
-   yaw rate loop runs at half the roll/pitch bandwidth, as PX4's defaults do.
-4. Never ask for more than the motors can give (``motor_torque_max_nm``,
-   Kt (I_max - I0) from the vehicle file): per step a rotor's speed moves at
-   most (Q_max - k_drag Omega^2) dt / J_r up and (Q_max + k_drag Omega^2)
-   dt / J_r down with a braking ESC (k_drag Omega^2 dt / J_r coasting). The
-   model's step is clipped there and so is the led command (u at that
-   reach, not 0 or 1), and the allocator plans within it.
-5. Follow the measured rotors (``observe``): with ESC telemetry each
-   report, ``rpm_delay_steps`` old, moves the model's speeds by its
-   difference from what the model said for that time, so a lag or limit the
-   model has wrong costs one step, not a drift (the flight core also fits
-   the lag to the reports, autopilot/core/lag_estimator.py).
+3. Say how fast the yaw share may move (``yaw_share_alpha``). A rotor's yaw torque is its drag k_m T plus
+   the reaction J_r dOmega/dt of spinning it up, the larger part of any change faster than ~7 rad/s at hover:
+   a yaw share moving the drag torque by d(tau) delivers (1 + T_r s) d(tau), T_r = J_r Omega_max sum(1/m_i) /
+   (8 k_m T_max) (0.14 s at hover). Through the motor lag only, the yaw loop ran at 5.6x its design gain
+   above ~40 rad/s and one step of unmodelled delay left a ~60 Hz limit cycle; the share goes through
+   1 / (1 + k T_r s) (k = ``yaw_filter_scale``, 2), so the yaw rate loop runs at half the roll/pitch
+   bandwidth, as PX4's defaults do.
+4. Never ask for more than the motors can give (``motor_torque_max_nm``, Kt (I_max - I0) from the vehicle
+   file): per step a rotor's speed moves at most (Q_max - k_drag Omega^2) dt / J_r up and (Q_max + k_drag
+   Omega^2) dt / J_r down with a braking ESC (k_drag Omega^2 dt / J_r coasting). The model's step is clipped
+   there and so is the led command (u at that reach, not 0 or 1), and the allocator plans within it.
+5. Follow the measured rotors (``observe``): with ESC telemetry each report, ``rpm_delay_steps`` old, moves
+   the model's speeds by its difference from what the model said for that time, so a lag or limit the model
+   has wrong costs one step, not a drift (the flight core also fits the lag to the reports,
+   autopilot/core/lag_estimator.py).
 """
 
 from __future__ import annotations
@@ -115,13 +106,9 @@ class MotorModel:
         else:
             alpha_e = 1.0 if lead <= 0.0 else 1.0 - math.exp(-dt_s / lead)
             self._lead_gain = alpha_e / self._alpha
-        # The bound (MOT_LEAD_GMAX): the lead multiplies what the law asks, noise included, by its gain, and
-        # past ~3 the hover's commands run into a limit cycle (realistic vehicle, told 50 ms: gain 3.9, std
-        # 0.27 of full scale without ESC telemetry; bounded at 3, 0.010 for any lag of 5-80 ms).
-        cap = self.cfg.lead_gain_max
-        bounded = 0.0 < cap < self._lead_gain
-        if bounded:
-            self._lead_gain = cap
+        # MOT_LEAD_GMAX: past a gain of ~3 the hover's noise drives a limit cycle (tests/test_motor_lead_chatter.py).
+        bounded = 0.0 < self.cfg.lead_gain_max < self._lead_gain
+        self._lead_gain = self.cfg.lead_gain_max if bounded else self._lead_gain
         # Only a one-step (deadbeat) lead lands exactly where the allocator plans.
         self._deadbeat = self._lead_gain != 1.0 and lead == 0.0 and not bounded
         # Reaction torque per unit of speed-fraction change over one step (N m).
