@@ -168,17 +168,52 @@ def test_each_decoder_rejects_the_other_message_and_heartbeats():
     assert fast.decode_hil_sensor(heartbeat) is None
 
 
-def test_signed_and_mavlink1_frames_are_left_to_pymavlink():
+def signed_pack(msg: mavlink.MAVLink_message, key: bytes) -> bytes:
     mav = mavlink.MAVLink(None, 1, 1)
-    mav.signing.secret_key = bytes(32)
+    mav.signing.secret_key = key
     mav.signing.sign_outgoing = True
-    msg = mavlink.MAVLink_hil_actuator_controls_message(1, [0.5] * 16, 128, 1)
-    signed = bytes(msg.pack(mav))
-    assert signed[2] & fast.IFLAG_SIGNED
-    assert fast.decode_hil_actuator_controls(signed) is None
-    v1 = bytes(msg.pack(mavlink.MAVLink(None, 1, 1), force_mavlink1=True))
-    assert v1[0] == 0xFE
-    assert fast.decode_hil_actuator_controls(v1) is None
+    mav.signing.link_id = 3
+    return bytes(msg.pack(mav))
+
+
+SENSOR_MSG = mavlink.MAVLink_hil_sensor_message(4000, 0.1, 0.2, -9.8, 0.01, 0.02, 0.03, 0.2, 0.0, 0.4, 1013.0, 0.0,
+                                                10.0, 15.0, 0x1BFF, 0)
+ACT_MSG = mavlink.MAVLink_hil_actuator_controls_message(1, [0.5] * 16, 128, 1)
+
+
+@pytest.mark.parametrize(("decode", "msg"), [(fast.decode_hil_sensor, SENSOR_MSG),
+                                             (fast.decode_hil_actuator_controls, ACT_MSG)])
+def test_mavlink1_frames_decode_to_what_pymavlink_reads(decode, msg):
+    v1 = bytes(msg.pack(mavlink.MAVLink(None, 7, 51), force_mavlink1=True))
+    assert v1[0] == fast.MAGIC_V1
+    got = decode(v1)
+    want = pymavlink_parse(v1)
+    assert got is not None and (got.seq, got.sysid, got.compid) == (0, 7, 51)
+    assert got.time_usec == want.time_usec
+    assert not fast.is_signed(v1)
+
+
+@pytest.mark.parametrize(("decode", "msg"), [(fast.decode_hil_sensor, SENSOR_MSG),
+                                             (fast.decode_hil_actuator_controls, ACT_MSG)])
+def test_signed_frames_decode_with_the_signature_stripped_and_checked_against_a_key(decode, msg):
+    key = bytes(range(1, 33))
+    signed = signed_pack(msg, key)
+    assert signed[2] & fast.IFLAG_SIGNED and fast.is_signed(signed)
+    got = decode(signed)
+    assert got is not None and got.time_usec == msg.time_usec
+    assert fast.signature_ok(signed, key)
+    assert not fast.signature_ok(signed, bytes(32))
+    forged = signed[:-1] + bytes((signed[-1] ^ 1,))
+    assert decode(forged) is not None and not fast.signature_ok(forged, key)  # the tag is outside the CRC
+    assert not fast.signature_ok(pymavlink_pack(msg, 0, 1, 1), key)  # unsigned: nothing to check
+
+
+def test_unknown_incompat_flags_and_a_missing_signature_are_refused():
+    frame = bytearray(SENS_FRAME)
+    frame[2] = 0x02  # no such incompat flag: we cannot know how to read the frame
+    assert fast.decode_hil_sensor(bytes(frame)) is None
+    frame[2] = fast.IFLAG_SIGNED  # says signed, but carries no signature: truncated
+    assert fast.decode_hil_sensor(bytes(frame)) is None
 
 
 def test_payload_longer_than_the_message_is_left_to_pymavlink():

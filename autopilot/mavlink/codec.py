@@ -4,19 +4,27 @@ HIL_SENSOR (plant -> daemon) and HIL_ACTUATOR_CONTROLS (daemon -> plant)
 cross the sim link once per control step each; pymavlink costs ~4 µs to pack
 and ~7 µs to parse one (shared/design/performance-notes.md), this ~1 µs.
 
-Wire format: MAVLink 2, unsigned, common dialect. A frame is
+Wire format: MAVLink 2, common dialect. A frame is
 
-    0xFD len incompat compat seq sysid compid msgid(3, LE) payload crc(2, LE)
+    0xFD len incompat compat seq sysid compid msgid(3, LE) payload crc(2, LE) [signature(13)]
 
 with the payload's fields in pymavlink's size-sorted order, trailing zero
 bytes stripped (at least one byte kept, as pymavlink and the C library do),
 and the CRC-16/MCRF4XX (X.25) over everything after the magic plus the
-message's CRC_EXTRA byte.
+message's CRC_EXTRA byte. The encoders write unsigned MAVLink 2.
 
-Decoders accept exactly one complete, unsigned MAVLink 2 frame of their
-message id with a valid CRC and a payload no longer than the message's, and
-return ``None`` for anything else (signed, MAVLink 1, other ids, extension
-bytes, truncated, corrupt, trailing data): the caller then falls back to
+Decoders accept exactly one complete frame of their message id with a valid
+CRC and a payload no longer than the message's: MAVLink 2, unsigned or
+signed (incompat flag 0x01: the 13 signature bytes after the CRC are not
+checked here; ``is_signed`` tells the caller, whose policy it is, and
+``signature_ok`` checks one against a key), or MAVLink 1
+
+    0xFE len seq sysid compid msgid(1) payload crc(2, LE)
+
+(third-party simulators may send either; a MAVLink 1 payload carries no
+extension fields, which read as zero). They return ``None`` for anything
+else (unknown incompat flags, other ids, extension bytes beyond the
+message, truncated, corrupt, trailing data): the caller then falls back to
 pymavlink's parser, which handles every other case.
 
 Pure: no I/O, no clocks, no pymavlink import (the constants below are
@@ -26,6 +34,8 @@ pymavlink 2.4.50's common dialect; tests check them against it).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import hmac
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -38,9 +48,12 @@ except ImportError:  # pragma: no cover - the project depends on fastcrc
 
 _T = TypeVar("_T")
 MAGIC_V2 = 0xFD
+MAGIC_V1 = 0xFE
 IFLAG_SIGNED = 0x01
 HEADER_LEN = 10
+HEADER_LEN_V1 = 6
 CRC_LEN = 2
+SIGNATURE_LEN = 13  # link id (1), timestamp (6, 10 us units), SHA-256 tag truncated to 6 bytes
 
 MSG_ID_HIL_ACTUATOR_CONTROLS = 93
 CRC_EXTRA_HIL_ACTUATOR_CONTROLS = 47
@@ -61,13 +74,9 @@ _ACT_PAD = bytes(ACT_PAYLOAD_LEN)
 _SENS_PAD = bytes(SENS_PAYLOAD_LEN)
 _ACT_EXTRA = bytes((CRC_EXTRA_HIL_ACTUATOR_CONTROLS,))
 _SENS_EXTRA = bytes((CRC_EXTRA_HIL_SENSOR,))
-# Bytes 7..9 of a frame: the 24-bit message id.
-_ACT_ID = MSG_ID_HIL_ACTUATOR_CONTROLS.to_bytes(3, "little")
-_SENS_ID = MSG_ID_HIL_SENSOR.to_bytes(3, "little")
 ESC_PAYLOAD_LEN = _ESC.size  # 57
 _ESC_PAD = bytes(ESC_PAYLOAD_LEN)
 _ESC_EXTRA = bytes((CRC_EXTRA_ESC_STATUS,))
-_ESC_ID = MSG_ID_ESC_STATUS.to_bytes(3, "little")
 
 
 def _crc_table() -> tuple[int, ...]:
@@ -153,20 +162,47 @@ def encode_hil_actuator_controls(seq: int, sysid: int, compid: int, time_usec: i
     return _frame(seq, sysid, compid, MSG_ID_HIL_ACTUATOR_CONTROLS, _ACT_EXTRA, payload)
 
 
-def _payload(datagram: bytes, msg_id: bytes, extra: bytes, full_len: int, pad: bytes) -> bytes | None:
-    """The zero-padded payload of ``datagram`` if it is exactly one valid frame of ``msg_id``."""
+def _payload(datagram: bytes, msg_id: int, extra: bytes, full_len: int, pad: bytes) -> tuple[bytes, int] | None:
+    """(the zero-padded payload, the offset of its seq byte) if ``datagram`` is exactly one valid frame of
+    ``msg_id``: MAVLink 2 unsigned first (our own plant's, the hot case), then signed, then MAVLink 1."""
     n = len(datagram)
-    plen = n - HEADER_LEN - CRC_LEN
-    # Not MAVLink 2, signed or unknown incompat flags, wrong length, other message: not ours.
-    if (plen < 1 or plen > full_len or datagram[0] != MAGIC_V2 or datagram[1] != plen or datagram[2] != 0
-            or datagram[7:10] != msg_id):
+    if n < HEADER_LEN_V1 + 1 + CRC_LEN:
         return None
-    end = n - CRC_LEN
+    magic = datagram[0]
+    plen = datagram[1]
+    if magic == MAGIC_V2:
+        flags = datagram[2]
+        end = HEADER_LEN + plen
+        # Unknown incompat flags: a frame we cannot read correctly; wrong length or other message: not ours.
+        if (flags & ~IFLAG_SIGNED or n != end + CRC_LEN + (SIGNATURE_LEN if flags else 0) or plen < 1
+                or plen > full_len or datagram[7] | datagram[8] << 8 | datagram[9] << 16 != msg_id):
+            return None
+        start, seq_at = HEADER_LEN, 4
+    elif magic == MAGIC_V1:
+        end = HEADER_LEN_V1 + plen
+        if n != end + CRC_LEN or plen < 1 or plen > full_len or datagram[5] != msg_id:
+            return None
+        start, seq_at = HEADER_LEN_V1, 2
+    else:
+        return None
     if crc_mcrf4xx(datagram[1:end] + extra) != datagram[end] | (datagram[end + 1] << 8):
         return None
     if plen == full_len:
-        return datagram[HEADER_LEN:end]
-    return datagram[HEADER_LEN:end] + pad[plen:]
+        return datagram[start:end], seq_at
+    return datagram[start:end] + pad[plen:], seq_at
+
+
+def is_signed(frame: bytes) -> bool:
+    """A MAVLink 2 frame carrying a signature (the decoders accept it; the caller decides)."""
+    return len(frame) > 2 and frame[0] == MAGIC_V2 and bool(frame[2] & IFLAG_SIGNED)
+
+
+def signature_ok(frame: bytes, key: bytes) -> bool:
+    """The signed ``frame``'s tag is SHA-256(key + frame up to the tag) truncated to 6 bytes (MAVLink 2
+    signing). The timestamp is not checked for replay: that needs per-stream state, the caller's."""
+    if not is_signed(frame) or len(frame) < HEADER_LEN + CRC_LEN + SIGNATURE_LEN:
+        return False
+    return hmac.compare_digest(hashlib.sha256(key + frame[:-6]).digest()[:6], frame[-6:])
 
 
 def _fast_constructor(cls: type[_T]) -> Callable[..., _T]:
@@ -190,27 +226,29 @@ _make_sensor = _fast_constructor(HilSensor)
 
 def decode_hil_actuator_controls(datagram: bytes) -> HilActuatorControls | None:
     """HIL_ACTUATOR_CONTROLS from one complete frame, or None (use pymavlink then)."""
-    p = _payload(datagram, _ACT_ID, _ACT_EXTRA, ACT_PAYLOAD_LEN, _ACT_PAD)
-    if p is None:
+    got = _payload(datagram, MSG_ID_HIL_ACTUATOR_CONTROLS, _ACT_EXTRA, ACT_PAYLOAD_LEN, _ACT_PAD)
+    if got is None:
         return None
+    p, i = got
     v = _ACT.unpack(p)
-    return _make_act(datagram[4], datagram[5], datagram[6], v[0], v[2:18], v[18], v[1])
+    return _make_act(datagram[i], datagram[i + 1], datagram[i + 2], v[0], v[2:18], v[18], v[1])
 
 
 def decode_hil_sensor(datagram: bytes) -> HilSensor | None:
     """HIL_SENSOR from one complete frame, or None (use pymavlink then)."""
-    p = _payload(datagram, _SENS_ID, _SENS_EXTRA, SENS_PAYLOAD_LEN, _SENS_PAD)
-    if p is None:
+    got = _payload(datagram, MSG_ID_HIL_SENSOR, _SENS_EXTRA, SENS_PAYLOAD_LEN, _SENS_PAD)
+    if got is None:
         return None
+    p, i = got
     v = _SENS.unpack(p)
-    return _make_sensor(datagram[4], datagram[5], datagram[6], v[0], v[1:4], v[4:7], v[7:10],
+    return _make_sensor(datagram[i], datagram[i + 1], datagram[i + 2], v[0], v[1:4], v[4:7], v[7:10],
                         v[10], v[11], v[12], v[13], v[14], v[15])
 
 
 def decode_esc_status(datagram: bytes) -> tuple[int, int, tuple[int, int, int, int]] | None:
     """(time_usec, index, rpm of its four ESCs) from one complete ESC_STATUS frame, or None."""
-    p = _payload(datagram, _ESC_ID, _ESC_EXTRA, ESC_PAYLOAD_LEN, _ESC_PAD)
-    if p is None:
+    got = _payload(datagram, MSG_ID_ESC_STATUS, _ESC_EXTRA, ESC_PAYLOAD_LEN, _ESC_PAD)
+    if got is None:
         return None
-    v = _ESC.unpack(p)
+    v = _ESC.unpack(got[0])
     return v[0], v[13], (v[1], v[2], v[3], v[4])
