@@ -4,7 +4,10 @@ Runs inside the datagram callback, so nothing waits on the event loop
 between IMU-in and actuator-out (PX4 triggers its rate loop on gyro data the
 same way); once the answer is sent, the daemon's ground work for the step
 runs (GroundLoop.after_step). The two hot messages use the bare struct codec in
-autopilot/mavlink/codec.py; anything else on the link goes through pymavlink.
+autopilot/mavlink/codec.py, MAVLink 1 or 2, signed or not (the policy for the unusual ones:
+autopilot/daemon/sim_frames.py); anything else on the link goes through pymavlink, and a HIL_SENSOR that
+only pymavlink can read is rejected with a reason rather than dropped unseen. The transport is UDP or a
+TCP stream reframed into one frame per call (autopilot/mavlink/tcp_link.py): the code here sees datagrams.
 Non-finite sensor values never reach the core: the core refuses the sample
 and the last valid motor command is held for that step (zero when disarmed).
 """
@@ -25,10 +28,11 @@ from autopilot.core.atmosphere import isa_altitude_m
 from autopilot.core.flight_core import ImuInput
 from autopilot.daemon.flight_log import FlightLog
 from autopilot.daemon.imu_watch import ImuWatch, Verdict
+from autopilot.daemon.sim_frames import FramePolicy
 from autopilot.daemon.step_timing import NO_WAIT, StepTimes
 from autopilot.mavlink import codec as mavlink_fast
 from autopilot.mavlink.command_handler import COMPONENT_ID, SYSTEM_ID
-from autopilot.mavlink.link import MavLink, UdpTransport
+from autopilot.mavlink.link import FrameTransport, MavLink
 
 log = logging.getLogger(__name__)
 PRESSURE_ALT_BIT = 1 << 11
@@ -55,12 +59,19 @@ class SampleWaiting:
 
     def __init__(self) -> None:
         self._poll: select.poll | None = None
+        self._buffered: Callable[[], bool] | None = None
 
-    def attach(self, fileno: int) -> None:
+    def attach(self, fileno: int, buffered: Callable[[], bool] | None = None) -> None:
+        """Watch ``fileno`` (again after a TCP reconnect); ``buffered`` says samples already read from a
+        stream wait their turn (autopilot/mavlink/tcp_link.py frames_waiting)."""
         self._poll = select.poll()
-        self._poll.register(fileno, select.POLLIN)
+        if fileno >= 0:
+            self._poll.register(fileno, select.POLLIN)
+        self._buffered = buffered
 
     def __call__(self) -> bool:
+        if self._buffered is not None and self._buffered():
+            return True
         return self._poll is not None and bool(self._poll.poll(0))
 
 
@@ -71,7 +82,7 @@ class SimStepper:
 
     def __init__(self, commander: Commander, link: MavLink, flight_log: FlightLog, before_step: Callable[[], None],
                  after_step: Callable[[], None], took_behind: Callable[[], bool],
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, signing_key: bytes | None = None) -> None:
         self._clock = clock
         self._before_step = before_step
         self._after_step = after_step
@@ -79,7 +90,8 @@ class SimStepper:
         self.cmd = commander
         self.link = link
         self.flight_log = flight_log
-        self.transport: UdpTransport | None = None
+        self.transport: FrameTransport | None = None
+        self.frames = FramePolicy(link, signing_key)
         self.peer: tuple[str, int] | None = None
         self.steps = 0
         self.times = StepTimes()
@@ -96,8 +108,12 @@ class SimStepper:
     def on_datagram(self, data: bytes, addr: tuple[str, int]) -> None:
         t0 = time.perf_counter_ns()
         hs = mavlink_fast.decode_hil_sensor(data)
+        if hs is not None and (data[0] != mavlink_fast.MAGIC_V2 or data[2]) and not self.frames.admit(data):
+            return
         if hs is None:
             esc = mavlink_fast.decode_esc_status(data)
+            if esc is not None and (data[2] and not self.frames.admit(data)):
+                return
             if esc is not None and addr == self.peer:
                 self._on_esc_status(*esc)
                 self.link.accept_decoded(data)
@@ -107,7 +123,10 @@ class SimStepper:
                 self._peer_seen = now = self._clock()
                 self.cmd.on_imu_sample(now)
                 return
-            self.link.parse(data)  # heartbeats, HIL_STATE_QUATERNION...: logged and counted, not used
+            # Heartbeats, HIL_STATE_QUATERNION...: logged and counted, not used.
+            for m in self.link.parse(data):
+                if m.get_type() == "HIL_SENSOR":  # e.g. extension fields beyond ours: say so, never drop unseen
+                    self.link.reject("HIL_SENSOR the fast path cannot read", f"{len(data)} bytes")
             return
         if addr != self.peer:
             # Only one plant drives the loop: a sample from anyone else is hostile or stale,
@@ -149,9 +168,7 @@ class SimStepper:
     def _wait_ns(self, t0_wall_ns: int) -> int:
         """How long the sample sat in our socket before its step began: the queueing that load adds."""
         if self._fd is None:
-            sock = self.transport.transport.get_extra_info("socket") if self.transport and self.transport.transport \
-                else None
-            self._fd = sock.fileno() if sock is not None else -1
+            self._fd = self.transport.socket_fileno() if self.transport is not None else -1
         if self._fd < 0:
             return NO_WAIT
         try:
