@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import ipaddress
 import logging
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from autopilot.config.schema import ConfigError
 from autopilot.daemon.config import DaemonConfig
@@ -29,6 +32,30 @@ def port(text: str) -> int:
     return v
 
 
+@dataclass(frozen=True)
+class SimAddress:
+    """``--sim udp:HOST:PORT`` (we send to a plant there, today's link) or ``tcp:HOST:PORT`` (we connect to a
+    simulator listening there, as PX4 does)."""
+
+    transport: Literal["udp", "tcp"]
+    host: str
+    port: int
+
+
+def sim_address(text: str) -> SimAddress:
+    kind, sep, rest = text.partition(":")
+    host, sep2, port_text = rest.rpartition(":")
+    if not sep or not sep2 or kind not in ("udp", "tcp"):
+        raise argparse.ArgumentTypeError(f"expected udp:HOST:PORT or tcp:HOST:PORT, got {text!r}")
+    if host == "localhost":
+        host = "127.0.0.1"
+    try:
+        ipaddress.IPv4Address(host)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an IPv4 address: {host!r} in {text!r}") from None
+    return SimAddress("udp" if kind == "udp" else "tcp", host, port(port_text))
+
+
 def sysid_list(text: str) -> frozenset[int]:
     try:
         ids = frozenset(int(x) for x in text.split(",") if x.strip())
@@ -40,8 +67,14 @@ def sysid_list(text: str) -> frozenset[int]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m autopilot", description="ADRC acrobatic autopilot daemon (MAVLink/UDP)")
-    p.add_argument("--sim-port", type=port, default=4560, help="SITL plant port on 127.0.0.1 (default 4560)")
+    p = argparse.ArgumentParser(prog="python -m autopilot",
+                                description="ADRC acrobatic autopilot daemon (MAVLink over UDP; the sim link also TCP)")
+    sim = p.add_mutually_exclusive_group()
+    sim.add_argument("--sim-port", type=port, default=None,
+                     help="SITL plant UDP port on 127.0.0.1 (default 4560); the same as --sim udp:127.0.0.1:PORT")
+    sim.add_argument("--sim", type=sim_address, default=None, metavar="{udp,tcp}:HOST:PORT",
+                     help="the simulator link: udp (our SITL's default) or tcp, as PX4 connects to Gazebo "
+                          "Classic, jMAVSim, AirSim or RotorPy listening on TCP 4560 (retried until it is up)")
     p.add_argument("--gcs-port", type=port, default=14550, help="ground station port (default 14550)")
     p.add_argument("--api-port", type=port, default=14540, help="offboard API port, MAVSDK (default 14540)")
     p.add_argument("--config", type=Path, default=REPO / "config" / "controller.yaml", help="controller YAML")
@@ -65,9 +98,11 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    sim = args.sim or SimAddress("udp", "127.0.0.1", args.sim_port or 4560)
     try:
         key = load_key(args.signing_key) if args.signing_key is not None else None
-        cfg = DaemonConfig(sim_port=args.sim_port, gcs_port=args.gcs_port, api_port=args.api_port,
+        cfg = DaemonConfig(sim_port=sim.port, sim_transport=sim.transport, sim_host=sim.host,
+                           gcs_port=args.gcs_port, api_port=args.api_port,
                            log_dir=args.log_dir, params_file=args.params,
                            controller=load_controller_config(args.config), vehicle=load_vehicle(args.vehicle),
                            signing_key=key, gcs_sysids=args.gcs_sysids)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from autopilot.core.vehicle import Vehicle
 from autopilot.params.controller import ControllerConfig
@@ -14,6 +15,8 @@ class DaemonConfig:
     controller: ControllerConfig  # the controller YAML; live parameters override what they mirror
     vehicle: Vehicle  # the controller's model of the vehicle
     sim_port: int = 4560
+    sim_transport: Literal["udp", "tcp"] = "udp"  # tcp: we connect to a simulator listening there, as PX4 does
+    sim_host: str = "127.0.0.1"
     gcs_port: int = 14550
     api_port: int = 14540
     host: str = "127.0.0.1"

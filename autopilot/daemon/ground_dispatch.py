@@ -21,7 +21,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.daemon.ground_pump import GroundPump, Stream
 from autopilot.mavlink.command_handler import GcsHandler, ParamStream, statustext
-from autopilot.mavlink.link import MavLink, UdpTransport
+from autopilot.mavlink.link import FrameTransport, MavLink
 from autopilot.mavlink.signing import SigningGate
 from autopilot.mavlink.telemetry import Schedule
 
@@ -33,7 +33,7 @@ REFUSAL_TEXT_PERIOD_S = 2.0  # at most one STATUSTEXT per this about refused (un
 
 
 class GroundDispatch:
-    def __init__(self, links: dict[str, MavLink], transports: dict[str, UdpTransport], gate: SigningGate,
+    def __init__(self, links: dict[str, MavLink], transports: dict[str, FrameTransport], gate: SigningGate,
                  handler: GcsHandler, schedules: dict[str, Schedule], pump: GroundPump,
                  heartbeat: Callable[[], Any], broadcast: Callable[[Any], None], wake: Callable[[], None]) -> None:
         self.links = links

@@ -26,7 +26,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.commander.commander import Commander
 from autopilot.daemon.ground_pump import GroundPump
 from autopilot.mavlink.command_handler import statustext
-from autopilot.mavlink.link import UdpTransport
+from autopilot.mavlink.link import FrameTransport
 from autopilot.mavlink.telemetry import Schedule, TelemetryBuilder
 
 log = logging.getLogger(__name__)
@@ -48,7 +48,7 @@ class GroundLoop:
     """
 
     def __init__(self, commander: Commander, pump: GroundPump, telemetry: TelemetryBuilder,
-                 schedules: dict[str, Schedule], transports: dict[str, UdpTransport],
+                 schedules: dict[str, Schedule], transports: dict[str, FrameTransport],
                  broadcast: Callable[[Any], None], imu_report: Callable[[float], str | None],
                  flush_logs: Callable[[], None], yield_cpu: Callable[[], None] | None) -> None:
         self.commander = commander

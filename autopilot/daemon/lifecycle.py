@@ -33,9 +33,10 @@ from autopilot.daemon.ground_pump import GroundPump
 from autopilot.daemon.link_stats import link_stats, write_link_stats
 from autopilot.daemon.sim_link import SampleWaiting, SimStepper
 from autopilot.mavlink.command_handler import COMPONENT_ID, SYSTEM_ID, GcsHandler
-from autopilot.mavlink.link import MavLink, UdpTransport, open_udp
+from autopilot.mavlink.link import FrameTransport, MavLink, open_udp
 from autopilot.mavlink.param_protocol import ParamService
 from autopilot.mavlink.signing import SigningGate
+from autopilot.mavlink.tcp_link import TcpClientLink
 from autopilot.mavlink.telemetry import Schedule, TelemetryBuilder
 from autopilot.params import store
 from autopilot.params.bind import apply_param_changes, build_flight_core, commander_config
@@ -53,6 +54,11 @@ def _realtime() -> bool:
         return os.sched_getscheduler(0) in (os.SCHED_FIFO, os.SCHED_RR)
     except (AttributeError, OSError):  # not on this OS
         return False
+
+
+def _bind_host(remote_host: str) -> str:
+    """The UDP sim socket's local address: loopback for a loopback simulator (PX4's default), else any."""
+    return remote_host if remote_host.startswith("127.") or remote_host == "localhost" else "0.0.0.0"
 
 
 class Daemon:
@@ -91,7 +97,7 @@ class Daemon:
         self.sample_waiting = SampleWaiting()
         self.pump = GroundPump(self._dispatch_datagram, self._send_to, self.sample_waiting, self._handler_error)
         self.schedules = {"gcs": Schedule(), "api": Schedule()}
-        self.transports: dict[str, UdpTransport] = {}
+        self.transports: dict[str, FrameTransport] = {}
         # sched_yield after each step only under a real-time policy (autopilot/daemon/ground_loop.py after_step)
         self.ground = GroundLoop(self.commander, self.pump, self.telemetry, self.schedules, self.transports,
                                  self.broadcast, self._imu_report, self.flush_logs,
@@ -99,7 +105,8 @@ class Daemon:
         self.dispatch = GroundDispatch(self.links, self.transports, self.gate, self.handler, self.schedules, self.pump,
                                        self.telemetry.heartbeat, self.broadcast, self.ground.wake)
         self.stepper = SimStepper(self.commander, self.links["sim"], self.flight_log, self.apply_params_if_changed,
-                                  self.ground.after_step, self.ground.take_behind)
+                                  self.ground.after_step, self.ground.take_behind, signing_key=cfg.signing_key)
+        self.sim_tcp: TcpClientLink | None = None
 
     # -- glue -------------------------------------------------------------------
     def comm_counts(self) -> tuple[int, int]:
@@ -144,6 +151,13 @@ class Daemon:
     def _imu_report(self, now: float) -> str | None:
         return self.stepper.imu_watch.report(now)
 
+    def _sim_connected(self, fileno: int) -> None:
+        """A (re)made TCP connection to the simulator: watch its socket for waiting samples."""
+        tcp = self.sim_tcp
+        self.sample_waiting.attach(fileno, (lambda: tcp.frames_waiting > 0) if tcp is not None else None)
+        # Say who we are at once: a simulator that waits for a first message (ours does) need not wait 1 s.
+        self.transports["sim"].send(self.telemetry.heartbeat())
+
     def flush_logs(self) -> None:
         for link in self.links.values():
             link.flush()
@@ -163,24 +177,29 @@ class Daemon:
 
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, on_signal, int(sig))
-        host = self.cfg.host
-        self.transports["sim"] = await open_udp(self.links["sim"], (host, 0), (host, self.cfg.sim_port),
-                                                self.stepper.on_datagram)
+        host, cfg = self.cfg.host, self.cfg
+        sim_remote = (cfg.sim_host, cfg.sim_port)
+        if cfg.sim_transport == "tcp":
+            self.sim_tcp = TcpClientLink(self.links["sim"], sim_remote, self.stepper.on_datagram, self._sim_connected)
+            self.transports["sim"] = self.sim_tcp
+        else:
+            self.transports["sim"] = udp = await open_udp(self.links["sim"], (_bind_host(cfg.sim_host), 0),
+                                                          sim_remote, self.stepper.on_datagram)
+            self.sample_waiting.attach(udp.socket_fileno())
         self.stepper.transport = self.transports["sim"]
-        for name, port in (("gcs", self.cfg.gcs_port), ("api", self.cfg.api_port)):
+        for name, port in (("gcs", cfg.gcs_port), ("api", cfg.api_port)):
             self.transports[name] = await open_udp(self.links[name], (host, 0), (host, port),
                                                    functools.partial(self.on_ground_datagram, name))
-        sim_tr = self.transports["sim"].transport
-        sim_sock = sim_tr.get_extra_info("socket") if sim_tr else None
-        if sim_sock is not None:
-            self.sample_waiting.attach(sim_sock.fileno())
-        local = {n: t.transport.get_extra_info("sockname")[1] for n, t in self.transports.items() if t.transport}
-        log.info("autopilot up: sim -> %s:%d, gcs -> %d, api -> %d; local ports sim %d gcs %d api %d", host,
-                 self.cfg.sim_port, self.cfg.gcs_port, self.cfg.api_port, local["sim"], local["gcs"], local["api"])
+        local = {n: t.local_port() for n, t in self.transports.items()}
+        log.info("autopilot up: sim -> %s %s:%d, gcs -> %d, api -> %d; local ports sim %d gcs %d api %d",
+                 cfg.sim_transport, cfg.sim_host, cfg.sim_port, cfg.gcs_port, cfg.api_port, local["sim"],
+                 local["gcs"], local["api"])
         try:
             async with asyncio.TaskGroup() as tg:
                 tg.create_task(self.ground.run(self.stop, self._startup_texts))
                 tg.create_task(save_when_changed(self.params, self.params_path, self._save_wanted, self.stop))
+                if self.sim_tcp is not None:
+                    tg.create_task(self.sim_tcp.run(self.stop))
         finally:
             self.shutdown()
         return 0
@@ -188,8 +207,7 @@ class Daemon:
     def shutdown(self) -> None:
         self.stepper.motors_off()
         for tr in self.transports.values():
-            if tr.transport is not None:
-                tr.transport.close()
+            tr.close()
         if self._save_wanted.is_set():
             try:
                 store.save(self.params.non_default(), self.params_path)

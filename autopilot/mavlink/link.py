@@ -29,7 +29,7 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -149,6 +149,19 @@ class MavLink:
         return data
 
 
+class FrameTransport(Protocol):
+    """What the daemon needs of a link's transport: UDP (``UdpTransport``) or the sim link's TCP client
+    (autopilot/mavlink/tcp_link.py)."""
+
+    link: MavLink
+
+    def send_bytes(self, data: bytes, to: Addr | None = None) -> None: ...
+    def send(self, msg: Any, to: Addr | None = None) -> None: ...
+    def socket_fileno(self) -> int: ...  # -1 when there is no socket (yet)
+    def local_port(self) -> int: ...  # 0 when there is no socket (yet)
+    def close(self) -> None: ...
+
+
 class UdpTransport(asyncio.DatagramProtocol):
     """asyncio UDP endpoint feeding a handler and fanning sends out to peers."""
 
@@ -200,6 +213,18 @@ class UdpTransport(asyncio.DatagramProtocol):
 
     def send(self, msg: Any, to: Addr | None = None) -> None:
         self.send_bytes(self.link.pack(msg), to)
+
+    def socket_fileno(self) -> int:
+        sock = self.transport.get_extra_info("socket") if self.transport is not None else None
+        return sock.fileno() if sock is not None else -1
+
+    def local_port(self) -> int:
+        name = self.transport.get_extra_info("sockname") if self.transport is not None else None
+        return int(name[1]) if name else 0
+
+    def close(self) -> None:
+        if self.transport is not None:
+            self.transport.close()
 
 
 async def open_udp(link: MavLink, bind: Addr, default_remote: Addr | None,
