@@ -151,10 +151,10 @@ def launch_sitl(args: list[str], log_path: Path, name: str = "sitl",
 
 def start_sitl(tmp: Path, scenario: Path | None = None, seed: int = 1, speed: float = 0.0,
                extra: list[str] | None = None, name: str = "sitl", *, truth_log: Path | None = None,
-               log_truth: bool = True) -> tuple[Proc, int]:
+               log_truth: bool = True, transport: str = "udp") -> tuple[Proc, int]:
     """The SITL, logging to ``tmp/NAME.log`` and its truth to ``truth_log`` (``tmp/NAME_truth.csv`` by
-    default; none without ``log_truth``)."""
-    args = ["--speed", str(speed), "--seed", str(seed)]
+    default; none without ``log_truth``); ``transport`` "tcp" makes it listen on TCP (``serve --tcp``)."""
+    args = ["--speed", str(speed), "--seed", str(seed)] + (["--tcp"] if transport == "tcp" else [])
     if log_truth:
         args += ["--truth-log", str(truth_log or tmp / f"{name}_truth.csv")]
     if scenario is not None:
@@ -163,10 +163,11 @@ def start_sitl(tmp: Path, scenario: Path | None = None, seed: int = 1, speed: fl
 
 
 def start_daemon(tmp: Path, sim_port: int, gcs_port: int, api_port: int, extra: list[str] | None = None,
-                 name: str = "daemon", *, log_dir: Path | None = None) -> Proc:
+                 name: str = "daemon", *, log_dir: Path | None = None, transport: str = "udp") -> Proc:
     """``python -m autopilot`` on these ports, logging to ``tmp/NAME.log``, records in ``log_dir``
-    (``tmp/NAME_logs`` by default)."""
-    args = ["-m", "autopilot", "--sim-port", str(sim_port), "--gcs-port", str(gcs_port),
+    (``tmp/NAME_logs`` by default); ``transport`` "tcp" connects to the SITL over TCP (``--sim tcp:...``)."""
+    sim = ["--sim-port", str(sim_port)] if transport == "udp" else ["--sim", f"tcp:127.0.0.1:{sim_port}"]
+    args = ["-m", "autopilot", *sim, "--gcs-port", str(gcs_port),
             "--api-port", str(api_port), "--log-dir", str(log_dir or tmp / f"{name}_logs")]
     return Proc(name, args + (extra or []), tmp / f"{name}.log")
 
@@ -182,27 +183,29 @@ class Stack:
 
     Logs in ``tmp``: sitl.log, daemon.log, the truth log (``truth_log``, default tmp/sitl_truth.csv) and the
     daemon's records (``log_dir``, default tmp/daemon_logs). ``gcs_client=False`` leaves the GCS port to a
-    ground-station program (``run_ground_station``)."""
+    ground-station program (``run_ground_station``). ``transport`` is the sim link's, "udp" or "tcp"."""
 
     def __init__(self, tmp: Path, scenario: Path | None = None, seed: int = 1, speed: float = 0.0,
                  sitl_extra: list[str] | None = None, daemon_extra: list[str] | None = None, *,
                  gcs_client: bool = True, truth_log: Path | None = None, log_truth: bool = True,
-                 log_dir: Path | None = None) -> None:
+                 log_dir: Path | None = None, transport: str = "udp") -> None:
         self.tmp = tmp
         self.procs: list[Proc] = []
         self._gcs: Gcs | None = None
         self._truth_log = (truth_log or tmp / "sitl_truth.csv") if log_truth else None
         self.log_dir = log_dir or tmp / "daemon_logs"
         try:
+            self.transport = transport
             self.sitl, self.sim_port = start_sitl(tmp, scenario, seed, speed, sitl_extra,
-                                                  truth_log=self._truth_log, log_truth=log_truth)
+                                                  truth_log=self._truth_log, log_truth=log_truth,
+                                                  transport=transport)
             self.procs.append(self.sitl)
             self.gcs_port = free_udp_port()
             self.api_port = free_udp_port()
             if gcs_client:
                 self._gcs = Gcs(self.gcs_port)
             self.daemon = start_daemon(tmp, self.sim_port, self.gcs_port, self.api_port, daemon_extra,
-                                       log_dir=self.log_dir)
+                                       log_dir=self.log_dir, transport=transport)
             self.procs.append(self.daemon)
         except BaseException:
             self.close()

@@ -1,3 +1,3 @@
 """Fixtures shared by several test modules."""
 
-from sitl_helpers import sitl  # noqa: F401  (the `python -m sitl serve` process fixture)
+from sitl_helpers import sitl, transport  # noqa: F401  (the `python -m sitl serve` process fixture, over UDP and TCP)

@@ -1,7 +1,11 @@
 """Shared pieces of the `python -m sitl serve` process tests: a raw-socket controller, the SITL process, its fixture.
 
 The SITL is started by the stack's launcher (sitl/stack.py ``launch_sitl``),
-as the demo, the benchmarks and tests/harness.py start it.
+as the demo, the benchmarks and tests/harness.py start it. Every test that
+uses the ``sitl`` fixture runs over both sim-link transports (the
+``transport`` fixture: UDP, and TCP with the SITL listening, as PX4's
+simulators do); a test about datagrams narrows it with
+``@pytest.mark.parametrize("transport", ["udp"])``.
 """
 
 from __future__ import annotations
@@ -11,7 +15,7 @@ import re
 import socket
 import struct
 import subprocess
-from collections import Counter
+from collections import Counter, deque
 from pathlib import Path
 
 import pytest
@@ -52,21 +56,40 @@ def airborne_scenario(tmp_path: Path, altitude_m: float = 10.0, duration_s: floa
     return path
 
 
-class Controller:
-    """The daemon's side of the sim link: a UDP socket, pymavlink to parse and encode."""
+TRANSPORTS = ["udp", "tcp"]
 
-    def __init__(self, port: int) -> None:
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", 0))
-        self.sock.settimeout(RECV_TIMEOUT_S)
+
+@pytest.fixture(params=TRANSPORTS)
+def transport(request) -> str:
+    """The sim link's transport for the ``sitl`` fixture's SITL and controllers."""
+    return request.param
+
+
+class Controller:
+    """The daemon's side of the sim link: a UDP socket (or a TCP connection to the SITL's listener, as PX4
+    makes one), pymavlink to parse (one parser for the stream, so frames split across reads are whole)."""
+
+    def __init__(self, port: int, transport: str = "udp") -> None:
+        self.tcp = transport == "tcp"
         self.plant = ("127.0.0.1", port)
+        if self.tcp:
+            self.sock = socket.create_connection(self.plant, timeout=RECV_TIMEOUT_S)
+            self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        else:
+            self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(RECV_TIMEOUT_S)
         self.mav = mavlink.MAVLink(None, 1, 1)
         self.parser = mavlink.MAVLink(None)
         self.seen: Counter[str] = Counter()
         self.truth: list[mavlink.MAVLink_message] = []
+        self._parsed: deque[mavlink.MAVLink_message] = deque()
 
     def send(self, data: bytes) -> None:
-        self.sock.sendto(data, self.plant)
+        if self.tcp:
+            self.sock.sendall(data)
+        else:
+            self.sock.sendto(data, self.plant)
 
     def heartbeat(self) -> None:
         self.send(bytes(self.mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0,
@@ -74,14 +97,17 @@ class Controller:
 
     def next_sensor(self) -> mavlink.MAVLink_message:
         while True:
-            data, _ = self.sock.recvfrom(4096)
-            for msg in self.parser.parse_buffer(data) or []:
-                kind = msg.get_type()
-                self.seen[kind] += 1
-                if kind == "HIL_STATE_QUATERNION":
-                    self.truth.append(msg)
-                elif kind == "HIL_SENSOR":
-                    return msg
+            while not self._parsed:
+                data = self.sock.recv(65536)
+                assert data, "the SITL closed the connection"
+                self._parsed.extend(self.parser.parse_buffer(data) or [])
+            msg = self._parsed.popleft()
+            kind = msg.get_type()
+            self.seen[kind] += 1
+            if kind == "HIL_STATE_QUATERNION":
+                self.truth.append(msg)
+            elif kind == "HIL_SENSOR":
+                return msg
 
     def actuator(self, time_usec: int, motors, armed: bool = True) -> bytes:
         mode = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0
@@ -111,14 +137,15 @@ class Controller:
 class Sitl:
     """One ``python -m sitl serve`` process: ``proc`` its Popen, ``port`` the port it announced."""
 
-    def __init__(self, launched: Proc, port: int) -> None:
+    def __init__(self, launched: Proc, port: int, transport: str = "udp") -> None:
+        self.transport = transport
         self.launched = launched
         self.proc: subprocess.Popen[bytes] = launched.p
         self.port, self.stderr_path = port, launched.log_path
         self.controllers: list[Controller] = []
 
     def controller(self, heartbeat: bool = True) -> Controller:
-        ctl = Controller(self.port)
+        ctl = Controller(self.port, self.transport)
         self.controllers.append(ctl)
         if heartbeat:
             ctl.heartbeat()
@@ -137,17 +164,19 @@ class Sitl:
 
 
 @pytest.fixture
-def sitl(tmp_path):
-    """Start ``python -m sitl serve --port 0 --speed 0 ARGS``; every process is killed at the end."""
+def sitl(tmp_path, transport):
+    """Start ``python -m sitl serve --port 0 --speed 0 ARGS`` (with ``--tcp`` when the transport is TCP);
+    every process is killed at the end."""
     started: list[Sitl] = []
 
     def start(*args: str) -> Sitl:
         # The protocol's mechanics, checked to the bit: on the idealised vehicle, whose IMU is noise-free and
         # which sends no ESC_STATUS, unless the test names a vehicle (the default is the realistic one).
         vehicle = [] if "--vehicle" in args else ["--vehicle", str(IDEAL_VEHICLE_FILE)]
-        proc, port = launch_sitl(["--speed", "0", *vehicle, *args], tmp_path / f"sitl{len(started)}.stderr",
+        tcp = ["--tcp"] if transport == "tcp" else []
+        proc, port = launch_sitl(["--speed", "0", *tcp, *vehicle, *args], tmp_path / f"sitl{len(started)}.stderr",
                                  timeout_s=STARTUP_TIMEOUT_S)
-        s = Sitl(proc, port)
+        s = Sitl(proc, port, transport)
         started.append(s)
         return s
 

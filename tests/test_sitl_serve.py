@@ -1,8 +1,10 @@
-"""``python -m sitl serve`` as a real process on real UDP: the sim link's contract, seen by a controller.
+"""``python -m sitl serve`` as a real process on real sockets: the sim link's contract, seen by a controller.
 
 The test plays the daemon with a raw socket and pymavlink (an independent
-encoder/decoder from the plant's fast codec). Every wait is on a message
-with a generous timeout; nothing is asserted on wall time.
+encoder/decoder from the plant's fast codec). Every test runs over UDP and
+over TCP (the ``transport`` fixture, tests/sitl_helpers.py), except those
+about datagrams. Every wait is on a message with a generous timeout;
+nothing is asserted on wall time.
 """
 
 from __future__ import annotations
@@ -121,6 +123,7 @@ def garbage_datagrams(rng: random.Random, ctl: Controller):
         yield rng.choice(kinds)()
 
 
+@pytest.mark.parametrize("transport", ["udp"])  # garbage datagrams; the stream's junk: the test after this one
 def test_garbage_is_ignored_and_counted_and_non_finite_or_disarmed_commands_never_move_the_motors(sitl, tmp_path):
     log_path = tmp_path / "truth.csv"
     s = sitl("--duration", "1", "--truth-log", str(log_path))
@@ -147,6 +150,30 @@ def test_garbage_is_ignored_and_counted_and_non_finite_or_disarmed_commands_neve
     assert all((m.xgyro, m.ygyro, m.zgyro, m.pressure_alt) == (0.0, 0.0, 0.0, 0.0) for m in samples)
     assert s.summary("garbage") == sent
     assert s.summary("non-finite commands") >= 3 * per_phase  # the NaN, inf and mixed phases
+
+
+@pytest.mark.parametrize("transport", ["tcp"])
+def test_junk_between_frames_on_a_tcp_stream_is_skipped_and_counted_and_never_steps(sitl, tmp_path):
+    log_path = tmp_path / "truth.csv"
+    s = sitl("--duration", "0.2", "--truth-log", str(log_path))
+    ctl = s.controller()
+    rng = random.Random(99)
+    samples = []
+    while len(samples) < RATE_HZ // 5:
+        m = ctl.next_sensor()
+        if not samples or m.time_usec != samples[-1].time_usec:
+            samples.append(m)
+        answer = ctl.actuator(m.time_usec, OFF)
+        # Junk without magic bytes, so it can never hold a real frame back (a false 0xFD waits for its length).
+        junk = bytes(b for b in rng.randbytes(rng.randint(1, 40)) if b not in (0xFD, 0xFE)) or b"\x00"
+        split = rng.randint(1, len(answer) - 1)
+        ctl.send(junk + answer[:split])  # a frame cut across two writes, junk before it
+        ctl.send(answer[split:])
+    assert s.wait() == 0
+    assert [m.time_usec for m in samples] == [k * STEP_US for k in range(RATE_HZ // 5)]  # junk never steps
+    assert len(read_log(log_path)) == RATE_HZ // 5
+    assert s.summary("garbage") >= 1
+    assert s.summary("resends") == 0  # every answer was reassembled: none was waited for
 
 
 def test_out_of_range_commands_are_clipped_to_full_throttle(sitl, tmp_path):
@@ -184,6 +211,7 @@ def test_a_silent_controller_gets_the_same_sample_resent_and_a_new_one_takes_ove
     resent = [first.next_sensor(), first.next_sensor()]
     assert [m.time_usec for m in resent] == [pending.time_usec] * 2 == [10 * STEP_US] * 2
     assert len({pending.get_seq(), *(m.get_seq() for m in resent)}) == 3  # fresh packets, same sample
+    first.close()  # over TCP the plant takes the next connection once this one is gone
     restarted = s.controller()  # a new socket: the plant answers the latest sender
     samples = restarted.fly(90)
     assert s.wait() == 0

@@ -43,6 +43,7 @@ class ServeConfig:
     stats_json: Path | None = None  # counters and round-trip latency written here at exit
     rtt_csv: Path | None = None  # every lockstep round trip, for splitting a run into phases
     rt_priority: int | None = None  # SCHED_FIFO priority (autopilot/realtime.py), None = normal
+    tcp: bool = False  # listen on TCP for the controller to connect (PX4's simulator habit), not UDP
 
 
 def _number(text: str) -> float:
@@ -99,7 +100,10 @@ def seed(text: str) -> int:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=port, default=DEFAULT_PORT,
-                   help=f"UDP port on {HOST} (0 = ephemeral; default {DEFAULT_PORT})")
+                   help=f"UDP (or with --tcp, TCP) port on {HOST} (0 = ephemeral; default {DEFAULT_PORT})")
+    p.add_argument("--tcp", action="store_true",
+                   help="listen on TCP for the controller to connect, as PX4's simulators do "
+                        "(the daemon: --sim tcp:127.0.0.1:PORT)")
     p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario file (start, disturbance)")
     p.add_argument("--vehicle", type=Path, default=None, help="plant vehicle file, overrides the scenario's")
     p.add_argument("--seed", type=seed, default=None, help="sensor noise seed (default: the scenario's)")
@@ -148,7 +152,8 @@ def from_args(args: argparse.Namespace) -> ServeConfig:
     return ServeConfig(port=args.port, scenario=args.scenario, vehicle=args.vehicle, seed=args.seed,
                        speed=args.speed, duration_s=args.duration, truth_log=args.truth_log,
                        rate_hz=args.rate, lockstep=args.lockstep, truth_hz=args.truth_hz, impairment=imp,
-                       stats_json=args.stats_json, rtt_csv=args.rtt_csv, rt_priority=args.rt_priority)
+                       stats_json=args.stats_json, rtt_csv=args.rtt_csv, rt_priority=args.rt_priority,
+                       tcp=args.tcp)
 
 
 def check(cfg: ServeConfig) -> ServeConfig:

@@ -97,7 +97,8 @@ def free_running(server: FreeRunHost) -> None:
             wake = deadline if nxt is None else min(deadline, nxt)
             # select() waits to the microsecond; a socket timeout is rounded up to whole milliseconds,
             # which at 500 Hz would make the loop fall ever further behind its deadlines.
-            if not select.select(rd, (), (), max(0.0, wake - now))[0]:
+            # A TCP stream may hold frames already read (sitl/server/plant_socket.py): the kernel has no more.
+            if not (sock.pending() or select.select(rd, (), (), max(0.0, wake - now))[0]):
                 if clock() >= deadline:
                     break
                 continue

@@ -13,7 +13,6 @@ the lockstep loop creates at the first armed answer.
 
 from __future__ import annotations
 
-import socket
 from typing import Any, Protocol
 
 from sitl.plant.link_fates import SimTimeLink
@@ -23,6 +22,7 @@ from sitl.plant.sim_plant import SimPlant
 from sitl.server.config import ServeConfig
 from sitl.server.hil_messages import HilCodec
 from sitl.server.lossy_link import LossyLink
+from sitl.server.plant_socket import PlantSocket
 from sitl.server.stats import Stats
 
 
@@ -36,7 +36,7 @@ class LoopHost(Protocol):
     @property
     def codec(self) -> HilCodec: ...
     @property
-    def sock(self) -> socket.socket: ...
+    def sock(self) -> PlantSocket: ...  # UDP, or TCP reframed to one frame per recvfrom (serve --tcp)
     @property
     def stats(self) -> Stats: ...
     @property

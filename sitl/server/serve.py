@@ -1,4 +1,4 @@
-"""``python -m sitl serve``: the quadrotor plant as a MAVLink peer over UDP (PX4 simulator API).
+"""``python -m sitl serve``: the quadrotor plant as a MAVLink peer over UDP or TCP (PX4 simulator API).
 
 Lifecycle: load the scenario -> bind 127.0.0.1:port and print
 ``SITL listening on 127.0.0.1:<port>`` (the only stdout line) -> wait for the
@@ -47,6 +47,10 @@ needs (sitl/server/loop_host.py ``LockstepHost``, ``FreeRunHost``).
 
 Blocking socket with a timeout, not asyncio: for a strict ping-pong it is
 several times cheaper per round trip (shared/design/performance-notes.md).
+With ``--tcp`` the plant listens on TCP instead and the controller connects,
+as PX4 connects to Gazebo Classic, jMAVSim or RotorPy; the stream is
+reframed so that the loops see one frame per read
+(sitl/server/plant_socket.py).
 """
 
 from __future__ import annotations
@@ -54,7 +58,6 @@ from __future__ import annotations
 import json
 import logging
 import signal
-import socket
 import time
 from collections.abc import Callable
 from types import FrameType
@@ -73,6 +76,7 @@ from sitl.server.hil_messages import HilCodec
 from sitl.server.lockstep import lockstep
 from sitl.server.lossy_link import LossyLink
 from sitl.server.plant_setup import plant_from_config
+from sitl.server.plant_socket import PlantSocket, TcpPlantSocket, UdpPlantSocket
 from sitl.server.stats import Stats, stats_summary
 from sitl.server.truth_log import TruthLog
 
@@ -81,7 +85,8 @@ _RECV_BYTES = 4096
 
 
 class PlantServer:
-    """The plant behind one UDP socket: its peer, heartbeat, counters and the impaired links, if any."""
+    """The plant behind one socket (UDP, or a TCP listener): its peer, heartbeat, counters and the impaired
+    links, if any."""
 
     def __init__(self, cfg: ServeConfig) -> None:
         self.cfg = check(cfg)
@@ -105,13 +110,15 @@ class PlantServer:
         self.esc = EscTelemetry(esc, self.sim.seed) if esc.enabled else None
         self.esc_rpm: Rpm4 = (0, 0, 0, 0)  # the report sent with the current sample
         self.truth = TruthLog(None)  # the --truth-log file once serve() opened it
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock: UdpPlantSocket | TcpPlantSocket = TcpPlantSocket() if cfg.tcp else UdpPlantSocket()
         try:
-            self.sock.bind((cfg.host, cfg.port))
+            sock.bind((cfg.host, cfg.port))
         except OSError as exc:
-            self.sock.close()
+            sock.close()
             raise ConfigError(f"--port {cfg.port}: cannot bind {cfg.host}: {exc.strerror or exc}") from None
-        self.port = self.sock.getsockname()[1]
+        self.port = sock.getsockname()[1]
+        self.sock: PlantSocket = sock
+        self._sock = sock
 
     # -- lifecycle -------------------------------------------------------------------------------------------
     def serve(self, announce: Callable[[str], None]) -> int:
@@ -125,8 +132,9 @@ class PlantServer:
         try:
             announce(f"SITL listening on {self.cfg.host}:{self.port}")
             sim = self.sim
-            log.info("serving %s at %g Hz for %d steps, seed %d, %s, speed %g", sim.name, sim.rate_hz,
-                     sim.n_steps, sim.seed, "lockstep" if self.cfg.lockstep else "free-running", self.cfg.speed)
+            log.info("serving %s at %g Hz for %d steps, seed %d, %s, speed %g, over %s", sim.name, sim.rate_hz,
+                     sim.n_steps, sim.seed, "lockstep" if self.cfg.lockstep else "free-running", self.cfg.speed,
+                     "TCP" if self.cfg.tcp else "UDP")
             if self._wait_for_peer():
                 if self.cfg.lockstep:
                     lockstep(self)
@@ -179,7 +187,7 @@ class PlantServer:
 
     def sendto(self, data: bytes) -> None:
         try:
-            self.sock.sendto(data, self.peer)  # type: ignore[arg-type]
+            self._sock.sendto(data, self.peer)  # type: ignore[arg-type]
         except OSError as exc:
             self.stats.send_errors += 1
             log.debug("send to %s failed: %s", self.peer, exc)
