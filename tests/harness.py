@@ -17,10 +17,10 @@ from pymavlink import mavutil
 
 from sitl.gcs_client import RCVBUF_BYTES, TIMEOUT_S, Gcs
 from sitl.paths import REPO, SCENARIOS
-from sitl.stack import Proc, Stack, env, free_udp_port, stack, start_daemon, start_sitl
+from sitl.stack import Proc, Stack, env, free_tcp_port, free_udp_port, stack, start_daemon, start_sitl
 
-__all__ = ["REPO", "SCENARIOS", "TIMEOUT_S", "RCVBUF_BYTES", "mavutil", "env", "free_udp_port", "Proc",
-           "read_tlog", "start_sitl", "start_daemon", "Gcs", "Stack", "stack"]
+__all__ = ["REPO", "SCENARIOS", "TIMEOUT_S", "RCVBUF_BYTES", "mavutil", "env", "free_udp_port", "free_tcp_port",
+           "Proc", "read_tlog", "start_sitl", "start_daemon", "Gcs", "Stack", "stack"]
 
 
 def read_tlog(path: Path) -> list[Any]:

@@ -1,4 +1,6 @@
-"""The daemon at the protocol level: real SITL and daemon processes, real UDP on 127.0.0.1, lockstep."""
+"""The daemon at the protocol level: real SITL and daemon processes, real sockets on 127.0.0.1, lockstep.
+
+The sim link runs over UDP and over TCP (``transport``: the SITL listens, the daemon connects, as PX4 does)."""
 
 from __future__ import annotations
 
@@ -46,8 +48,12 @@ def take_off(g: harness.Gcs, alt_m: float = 5.0) -> None:
            and (m.custom_mode >> 16) & 0xFF == AUTO and m.custom_mode >> 24 == LOITER)
 
 
-def test_heartbeats_flow_both_ways_with_a_px4_identity(tmp_path: Path) -> None:
-    with harness.stack(tmp_path) as s:
+TRANSPORTS = pytest.mark.parametrize("transport", ["udp", "tcp"])
+
+
+@TRANSPORTS
+def test_heartbeats_flow_both_ways_with_a_px4_identity(tmp_path: Path, transport: str) -> None:
+    with harness.stack(tmp_path, transport=transport) as s:
         hb = s.gcs.wait_vehicle()
         assert (hb.get_srcSystem(), hb.get_srcComponent()) == (1, 1)
         assert hb.type == M.MAV_TYPE_QUADROTOR and hb.autopilot == M.MAV_AUTOPILOT_PX4
@@ -59,15 +65,16 @@ def test_heartbeats_flow_both_ways_with_a_px4_identity(tmp_path: Path) -> None:
     assert "peer" in s.sitl.stderr(), "the SITL never heard the daemon"
 
 
-def test_arming_is_accepted_when_level_and_refused_with_a_reason_when_tilted(tmp_path: Path) -> None:
-    with harness.stack(tmp_path) as s:
+@TRANSPORTS
+def test_arming_is_accepted_when_level_and_refused_with_a_reason_when_tilted(tmp_path: Path, transport: str) -> None:
+    with harness.stack(tmp_path, transport=transport) as s:
         s.gcs.wait_vehicle()
         assert s.gcs.arm().result == M.MAV_RESULT_ACCEPTED
         s.gcs.recv("HEARTBEAT", cond=lambda m: m.get_srcComponent() == 1 and m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
         assert s.gcs.arm(False).result == M.MAV_RESULT_ACCEPTED
     tilted = write_scenario(tmp_path, "tilted", "start: {airborne: false, attitude_deg: [40, 0, 0]}\n")
     (tmp_path / "tilted_run").mkdir()
-    with harness.stack(tmp_path / "tilted_run", scenario=tilted) as s:
+    with harness.stack(tmp_path / "tilted_run", scenario=tilted, transport=transport) as s:
         s.gcs.wait_vehicle()
         ack = s.gcs.arm()
         assert ack.result == M.MAV_RESULT_DENIED
@@ -75,10 +82,11 @@ def test_arming_is_accepted_when_level_and_refused_with_a_reason_when_tilted(tmp
         assert "tilted" in text
 
 
-def test_arming_without_imu_is_refused(tmp_path: Path) -> None:
+@TRANSPORTS
+def test_arming_without_imu_is_refused(tmp_path: Path, transport: str) -> None:
     gcs_port, api_port = harness.free_udp_port(), harness.free_udp_port()
     g = harness.Gcs(gcs_port)
-    daemon = harness.start_daemon(tmp_path, harness.free_udp_port(), gcs_port, api_port)
+    daemon = harness.start_daemon(tmp_path, harness.free_tcp_port(), gcs_port, api_port, transport=transport)
     try:
         assert g.wait_vehicle(ready=False).system_status == M.MAV_STATE_BOOT
         assert g.arm().result == M.MAV_RESULT_DENIED
@@ -89,8 +97,9 @@ def test_arming_without_imu_is_refused(tmp_path: Path) -> None:
         g.close()
 
 
-def test_offboard_needs_a_setpoint_stream_and_losing_it_triggers_the_failsafe(tmp_path: Path) -> None:
-    with harness.stack(tmp_path, speed=1.0) as s:
+@TRANSPORTS
+def test_offboard_needs_a_setpoint_stream_and_losing_it_triggers_the_failsafe(tmp_path: Path, transport: str) -> None:
+    with harness.stack(tmp_path, speed=1.0, transport=transport) as s:
         g = s.gcs
         g.wait_vehicle()
         take_off(g)
@@ -123,14 +132,15 @@ def read_flight_record(path: Path) -> list[dict[str, float]]:
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
 
 
-def test_a_quarter_turn_of_roll_rate_through_the_protocol_ends_at_90_degrees(tmp_path: Path) -> None:
+@TRANSPORTS
+def test_a_quarter_turn_of_roll_rate_through_the_protocol_ends_at_90_degrees(tmp_path: Path, transport: str) -> None:
     """From hover, pi/2 rad/s of roll for 1 s (vehicle time) then zero ends within 3 deg of 90 deg.
 
     The GCS paces the stream on the vehicle's clock (ATTITUDE_QUATERNION time_boot_ms is sim
     time), at half real time; the exact command the daemon applied is in its flight record,
     and the attitude must end within 3 deg of that command's integral as well.
     """
-    with harness.stack(tmp_path, speed=0.5) as s:
+    with harness.stack(tmp_path, speed=0.5, transport=transport) as s:
         g = s.gcs
         g.wait_vehicle()
         take_off(g)
@@ -165,12 +175,16 @@ def _daemon_ports(stderr: str) -> dict[str, int]:
 
 
 @pytest.mark.parametrize("seed", [7])
-def test_garbage_and_hostile_input_never_crash_the_daemon_or_reach_the_motors(tmp_path: Path, seed: int) -> None:
+@TRANSPORTS
+def test_garbage_and_hostile_input_never_crash_the_daemon_or_reach_the_motors(tmp_path: Path, seed: int,
+                                                                             transport: str) -> None:
     import random
     import socket
 
     rng = random.Random(seed)
-    with harness.stack(tmp_path) as s:
+    # Over TCP the daemon is the client: nobody but the simulator it connected to reaches its sim link.
+    targets = ["gcs", "api", "sim"] if transport == "udp" else ["gcs", "api"]
+    with harness.stack(tmp_path, transport=transport) as s:
         g = s.gcs
         g.wait_vehicle()
         take_off(g)
@@ -200,7 +214,7 @@ def test_garbage_and_hostile_input_never_crash_the_daemon_or_reach_the_motors(tm
                 data = f[: rng.randrange(1, len(f))]
             else:
                 data = rng.choice(frames)
-            sock.sendto(data, ("127.0.0.1", ports[rng.choice(["gcs", "api", "sim"])]))
+            sock.sendto(data, ("127.0.0.1", ports[rng.choice(targets)]))
             if i % 200 == 0:
                 time.sleep(0.01)
         sock.close()
@@ -216,3 +230,22 @@ def test_garbage_and_hostile_input_never_crash_the_daemon_or_reach_the_motors(tm
     assert all(0.0 <= r[f"m{i}"] <= 1.0 for r in rows for i in range(1, 5))
     assert rows[-1]["z"] < -4.0, "the vehicle did not keep hovering through the barrage"
     assert "non-finite commands 0" in s.sitl.stderr()
+
+
+def test_over_tcp_the_daemon_waits_for_a_simulator_started_after_it(tmp_path: Path) -> None:
+    """PX4's order does not matter: the daemon retries until the simulator listens, then flies it."""
+    sim_port, gcs_port = harness.free_tcp_port(), harness.free_udp_port()
+    g = harness.Gcs(gcs_port)
+    daemon = harness.start_daemon(tmp_path, sim_port, gcs_port, harness.free_udp_port(), transport="tcp")
+    sitl = None
+    try:
+        daemon.wait_log(f"Waiting for simulator to accept connection on TCP port {sim_port}")
+        sitl, _ = harness.start_sitl(tmp_path, transport="tcp", extra=["--port", str(sim_port)])
+        daemon.wait_log(f"Simulator connected on TCP port {sim_port}")
+        g.wait_vehicle()  # a fresh IMU stream: the vehicle leaves BOOT
+        assert g.arm().result == M.MAV_RESULT_ACCEPTED
+    finally:
+        if sitl is not None:
+            sitl.stop()
+        daemon.stop()
+        g.close()
