@@ -15,7 +15,6 @@ import asyncio
 import logging
 import math
 import os
-import re
 import sys
 from collections.abc import Awaitable, Callable
 from pathlib import Path
@@ -24,9 +23,19 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.gcs import params
+from autopilot.gcs.cli_types import (
+    MAX_RATE_RAD_S,
+    MODE_NAMES,
+    integer,
+    mode_name,
+    number,
+    param_name,
+    param_value,
+    turns,
+)
 from autopilot.gcs.connection import MavEndpoint
 from autopilot.gcs.errors import EXIT_OK, GcsError
-from autopilot.gcs.flip import FlipRequest, fly_flip
+from autopilot.gcs.flip import FlipRequest, fly_flip, plan_flip
 from autopilot.gcs.offboard import fly_rates
 from autopilot.gcs.vehicle import Vehicle
 from autopilot.identity.mav_enums import landed_state_name
@@ -34,60 +43,7 @@ from autopilot.identity.px4_modes import mode_from_name
 from autopilot.mavlink.signing import SigningKeyError, load_key
 
 M = mavlink
-MODE_NAMES = ("STABILIZED", "ALTCTL", "POSCTL", "ACRO", "OFFBOARD", "AUTO.LOITER", "HOLD", "AUTO.LAND", "AUTO.TAKEOFF")
-MAX_RATE_RAD_S = 50.0  # the vehicle drops body-rate setpoints above this
 COMMON_DEFAULTS = {"port": 14550, "host": "127.0.0.1", "timeout": 10.0, "sysid": 1, "quiet": False, "key": None}
-_PARAM_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,15}\Z")
-
-
-def _number(text: str, lo: float, hi: float, what: str, lo_open: bool = False) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{what}: not a number: {text!r}") from None
-    if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
-        raise argparse.ArgumentTypeError(f"{what} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}]: {text!r}")
-    return v
-
-
-def number(lo: float, hi: float, what: str, lo_open: bool = False) -> Callable[[str], float]:
-    return lambda text: _number(text, lo, hi, what, lo_open)
-
-
-def integer(lo: int, hi: int, what: str) -> Callable[[str], int]:
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{what}: not an integer: {text!r}") from None
-        if not lo <= v <= hi:
-            raise argparse.ArgumentTypeError(f"{what} must be in [{lo}, {hi}]: {text!r}")
-        return v
-    return parse
-
-
-def turns(text: str) -> float:
-    v = _number(text, -10.0, 10.0, "turns")
-    if v == 0.0:
-        raise argparse.ArgumentTypeError("turns must be non-zero (the sign is the direction)")
-    return v
-
-
-def mode_name(text: str) -> str:
-    if mode_from_name(text) is None:
-        raise argparse.ArgumentTypeError(f"unknown mode {text!r} (one of {', '.join(MODE_NAMES)})")
-    return text.strip().upper()
-
-
-def param_name(text: str) -> str:
-    if not _PARAM_NAME.match(text):
-        raise argparse.ArgumentTypeError(f"not a parameter name (letters, digits, _; at most 16): {text!r}")
-    return text.upper()
-
-
-def param_value(text: str) -> str:
-    _number(text, -math.inf, math.inf, "value")  # finite number; the vehicle's type decides int or float
-    return text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -132,7 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
     rates.add_argument("thrust", type=number(0.0, 1.0, "thrust"), metavar="THRUST", help="collective 0..1 of max")
     rates.add_argument("--duration", dest="duration_s", type=number(0.0, 600.0, "duration (s)", lo_open=True),
                        required=True, help="seconds in OFFBOARD")
-    flip = add("flip", "arm, take off, flip, hover, land; print rotation and altitude loss")
+    flip = add("flip", "arm, take off (or from a hover), flip, land; print the path, rotation, altitude loss")
     flip.add_argument("--axis", choices=("roll", "pitch"), required=True)
     flip.add_argument("--turns", type=turns, required=True, help="signed turns (negative: back-flip)")
     flip.add_argument("--alt", dest="altitude_m", metavar="M", type=number(0.5, 100.0, "flip altitude (m)"),
@@ -250,7 +206,9 @@ async def cmd_rates(v: Vehicle, args: argparse.Namespace) -> int:
 
 async def cmd_flip(v: Vehicle, args: argparse.Namespace) -> int:
     req = flip_request(args)
-    r = await fly_flip(v, req)
+    plan = await plan_flip(v, req)  # Refused (exit 4, the reason on stderr) when no path fits
+    print(f"flip path: {plan.describe()}", flush=True)
+    r = await fly_flip(v, req, plan)
     print(f"flip {args.axis} {req.turns:+g} turn(s) {'streamed' if req.stream else 'onboard'}: "
           f"rotation {r.rotation_deg:+.0f} deg (from {r.samples} attitude samples), "
           f"max altitude loss {r.altitude_loss_m:.2f} m; landed and disarmed")

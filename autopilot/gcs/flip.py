@@ -1,5 +1,9 @@
 """Flip flows: arm, take off, settle, flip (onboard command or ground-streamed eq 14), hover, land.
 
+Which path a flip takes, or why none does, is autopilot/gcs/flip_plan.py's
+(the CLI prints it before flying). A refusal of the vehicle's (a flip it
+cannot fly) comes back as its COMMAND_ACK result and STATUSTEXT reason.
+
 Onboard: MAV_CMD_USER_1 (param1 axis, param2 signed turns, param3 w_max,
 param4 ramp; 0 = the vehicle's FLIP_* defaults), then the vehicle reports
 its phases as STATUSTEXT "FLIP: <PHASE>" and ends with "FLIP: complete,
@@ -28,8 +32,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.core.flip import ALTITUDE_AFTER_ROTATION_S, DOUBLE_FLIP, FlipSpec, FlipTrajectory
 from autopilot.core.frames import Quat, q_conj, q_from_euler, q_mul, tilt_rad
-from autopilot.gcs import params
-from autopilot.gcs.errors import GcsError, Refused
+from autopilot.gcs.errors import GcsError
+from autopilot.gcs.flip_plan import FlipPath, FlipPlan, plan_flip
 from autopilot.gcs.offboard import PRE_STREAM_S, SetpointStream, enter_offboard
 from autopilot.gcs.vehicle import Vehicle, at_altitude
 from autopilot.identity.mav_enums import LandedState
@@ -154,20 +158,23 @@ async def wait_stable_hover(v: Vehicle, altitude_m: float) -> None:
     await v.link.wait_for(steady, v.timeout_s, f"a steady level hover at {altitude_m:g} m")
 
 
-async def _onboard_sequence(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> None:
+async def _onboard_sequence(v: Vehicle, req: FlipRequest, spec: FlipSpec, from_hover: bool = False) -> None:
     """Arm, take off, flip and land as one onboard sequence that runs on the vehicle's clock.
 
     The takeoff is sent during the vehicle's spool-up and the flip (param5 = 1: land
     2 s after it) while the takeoff climbs, so the vehicle queues it until it holds its
     altitude. Nothing then waits on this script's wall clock, which makes a lockstep
-    run repeatable to the bit for a seed.
+    run repeatable to the bit for a seed. ``from_hover``: the vehicle already hovers,
+    armed: only the flip (and the landing after it).
     """
     mark = v.link.rx_count
-    await v.arm()
-    await v.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, req.altitude_m, what="takeoff")
+    if not from_hover:
+        await v.arm()
+        await v.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, req.altitude_m,
+                        what="takeoff")
     await v.command(MAV_CMD_FLIP, req.axis, req.turns, req.rate_max_rad_s, req.ramp_s, 1.0,
                     what="flip (MAV_CMD_USER_1)")
-    climb_s = req.altitude_m / 0.5  # generous: the vehicle climbs at MPC_TKO_SPEED >= 0.5 m/s
+    climb_s = 0.0 if from_hover else req.altitude_m / 0.5  # generous: the vehicle climbs at MPC_TKO_SPEED >= 0.5
     end = await v.link.wait_for(
         lambda m: m.get_type() == "STATUSTEXT" and m.rx_index > mark
         and (m.text.startswith("FLIP: complete") or m.text.startswith("FLIP: aborted")
@@ -215,14 +222,17 @@ async def _land_if_armed(v: Vehicle) -> None:
             await v.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, math.nan, math.nan, math.nan, math.nan, what="land")
 
 
-async def _fly_onboard(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> FlipResult:
+async def _fly_onboard(v: Vehicle, req: FlipRequest, spec: FlipSpec, plan: FlipPlan) -> FlipResult:
+    from_hover = plan.path is FlipPath.ONBOARD_FROM_HOVER
     for msg_id in (M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED):
         await v.set_message_rate(msg_id, TELEMETRY_HZ)
-    monitor = FlipMonitor(req.axis, req.altitude_m)
+    if from_hover:
+        await wait_stable_hover(v, plan.altitude_m)
+    monitor = FlipMonitor(req.axis, plan.altitude_m)
     remove = v.link.add_listener(monitor)
-    log.info("flipping: %+g turn(s) about %s, onboard", req.turns, ("roll", "pitch")[req.axis])
+    log.info("flipping: %+g turn(s) about %s, %s", req.turns, ("roll", "pitch")[req.axis], plan.path.value)
     try:
-        await _onboard_sequence(v, req, spec)
+        await _onboard_sequence(v, req, spec, from_hover)
     except (GcsError, asyncio.CancelledError):
         await _land_if_armed(v)
         raise
@@ -235,17 +245,14 @@ async def _fly_onboard(v: Vehicle, req: FlipRequest, spec: FlipSpec) -> FlipResu
     return result
 
 
-async def fly_flip(v: Vehicle, req: FlipRequest) -> FlipResult:
-    """The whole flow; returns once landed and disarmed. A failure in the air asks the vehicle to land."""
+async def fly_flip(v: Vehicle, req: FlipRequest, plan: FlipPlan | None = None) -> FlipResult:
+    """The whole flow by ``plan`` (``plan_flip``'s, made now if not given); returns once landed and disarmed.
+    A failure in the air asks the vehicle to land."""
     spec = req.spec()
-    min_alt = await params.get_value(v.link, "FLIP_MIN_ALT", v.timeout_s)
-    if req.altitude_m < min_alt:
-        raise Refused(f"flip: --alt {req.altitude_m:g} m is below FLIP_MIN_ALT {min_alt:g} m")
-    hover = await params.get_value(v.link, "MPC_THR_HOVER", v.timeout_s)
-    if req.stream and spec.thrust_elevation * hover > 1.0:
-        raise Refused(f"flip: {spec.thrust_elevation:g} x MPC_THR_HOVER {hover:g} exceeds full thrust")
-    if not req.stream and not v.armed:
-        return await _fly_onboard(v, req, spec)
+    plan = plan or await plan_flip(v, req)
+    if plan.path is not FlipPath.STREAMED:
+        return await _fly_onboard(v, req, spec, plan)
+    hover = plan.hover_thrust
     if not v.armed:
         await v.arm()
     try:
@@ -255,8 +262,7 @@ async def fly_flip(v: Vehicle, req: FlipRequest) -> FlipResult:
             await v.set_message_rate(msg_id, TELEMETRY_HZ)
         monitor = FlipMonitor(req.axis, v.altitude_m)
         remove = v.link.add_listener(monitor)
-        log.info("flipping: %+g turn(s) about %s, %s", req.turns, ("roll", "pitch")[req.axis],
-                 "streamed from the ground" if req.stream else "onboard")
+        log.info("flipping: %+g turn(s) about %s, %s", req.turns, ("roll", "pitch")[req.axis], plan.path.value)
         try:
             await _streamed(v, spec, hover, monitor)
         finally:
