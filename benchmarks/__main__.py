@@ -11,19 +11,24 @@ from __future__ import annotations
 import argparse
 import sys
 
-from benchmarks import bench_core, bench_link, bench_load
+from benchmarks import bench_answer, bench_core, bench_link, bench_load
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     p.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
-    p.add_argument("--skip-udp", action="store_true", help="only the in-process figures")
+    p.add_argument("--skip-udp", action="store_true", help="only the in-process figures (no sockets, UDP or TCP)")
+    p.add_argument("--only-answer", action="store_true", help="only the answer-time budget (bench_answer)")
     args = p.parse_args(argv)
     rows: list[bench_core.Row] = []
+    if args.only_answer:
+        print(bench_core.format_rows(bench_answer.run(quick=args.quick)))
+        return 0
     rows += bench_core.run(quick=args.quick)
     if not args.skip_udp:
         rows += bench_link.run(quick=args.quick)
         rows += bench_load.run(quick=args.quick)
+        rows += bench_answer.run(quick=args.quick)
     print(bench_core.format_rows(rows))
     return 0
 
