@@ -5,6 +5,8 @@
   base without restarting the daemon: it arms and flies again.
 * Daemon killed in flight: the lockstep SITL keeps resending its sample and
   does not crash; a new daemon picks it up, and the vehicle can fly again.
+  Both over UDP and over TCP (the daemon reconnects to a restarted SITL, a
+  restarted daemon's connection is taken once the old one is gone).
 * A ground station streaming OFFBOARD setpoints killed: the offboard-loss
   failsafe (COM_OF_LOSS_T) levels the vehicle in AUTO.LOITER.
 """
@@ -58,8 +60,10 @@ def truth(path: Path) -> np.ndarray:
     return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
 
 
-def test_a_sitl_killed_in_flight_disarms_the_daemon_and_a_restarted_one_flies_again(tmp_path: Path) -> None:
-    with harness.stack(tmp_path) as s:
+@pytest.mark.parametrize("transport", ["udp", "tcp"])
+def test_a_sitl_killed_in_flight_disarms_the_daemon_and_a_restarted_one_flies_again(tmp_path: Path,
+                                                                                    transport: str) -> None:
+    with harness.stack(tmp_path, transport=transport) as s:
         g = s.gcs
         g.wait_vehicle()
         take_off(g)
@@ -68,7 +72,7 @@ def test_a_sitl_killed_in_flight_disarms_the_daemon_and_a_restarted_one_flies_ag
         assert text.severity == M.MAV_SEVERITY_CRITICAL
         g.recv("HEARTBEAT", cond=lambda m: is_vehicle(m) and not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
         (tmp_path / "second").mkdir()
-        s.sitl, _ = harness.start_sitl(tmp_path / "second", extra=["--port", str(s.sim_port)])
+        s.sitl, _ = harness.start_sitl(tmp_path / "second", extra=["--port", str(s.sim_port)], transport=transport)
         s.procs.append(s.sitl)
         g.recv("STATUSTEXT", timeout_s=20, cond=lambda m: "new time base" in m.text)
         g.wait_vehicle()  # STANDBY again: samples flow on the new time base
@@ -84,15 +88,18 @@ def test_a_sitl_killed_in_flight_disarms_the_daemon_and_a_restarted_one_flies_ag
     assert "Traceback" not in s.daemon.stderr()
 
 
-def test_a_daemon_killed_in_flight_leaves_the_sitl_resending_and_a_new_daemon_flies_it(tmp_path: Path) -> None:
-    with harness.stack(tmp_path) as s:
+@pytest.mark.parametrize("transport", ["udp", "tcp"])
+def test_a_daemon_killed_in_flight_leaves_the_sitl_resending_and_a_new_daemon_flies_it(tmp_path: Path,
+                                                                                       transport: str) -> None:
+    with harness.stack(tmp_path, transport=transport) as s:
         g = s.gcs
         g.wait_vehicle()
         take_off(g)
         kill(s.daemon)
         time.sleep(0.5)  # the lockstep SITL waits, resending its sample every 100 ms
         assert s.sitl.p.poll() is None, s.sitl.stderr()
-        s.daemon = harness.start_daemon(tmp_path, s.sim_port, s.gcs_port, s.api_port, name="daemon2")
+        s.daemon = harness.start_daemon(tmp_path, s.sim_port, s.gcs_port, s.api_port, name="daemon2",
+                                        transport=transport)
         s.procs.append(s.daemon)
         g.wait_vehicle()
         s.sitl.wait_log(r"peer 127\.0\.0\.1:\d+ \(was ")  # the plant took the new daemon as its peer
