@@ -74,9 +74,13 @@ _ACT_PAD = bytes(ACT_PAYLOAD_LEN)
 _SENS_PAD = bytes(SENS_PAYLOAD_LEN)
 _ACT_EXTRA = bytes((CRC_EXTRA_HIL_ACTUATOR_CONTROLS,))
 _SENS_EXTRA = bytes((CRC_EXTRA_HIL_SENSOR,))
+# Bytes 7..9 of a MAVLink 2 frame: the 24-bit message id (a MAVLink 1 frame has its low byte only, at 5).
+_ACT_ID = MSG_ID_HIL_ACTUATOR_CONTROLS.to_bytes(3, "little")
+_SENS_ID = MSG_ID_HIL_SENSOR.to_bytes(3, "little")
 ESC_PAYLOAD_LEN = _ESC.size  # 57
 _ESC_PAD = bytes(ESC_PAYLOAD_LEN)
 _ESC_EXTRA = bytes((CRC_EXTRA_ESC_STATUS,))
+_ESC_ID = MSG_ID_ESC_STATUS.to_bytes(3, "little")
 
 
 def _crc_table() -> tuple[int, ...]:
@@ -162,34 +166,46 @@ def encode_hil_actuator_controls(seq: int, sysid: int, compid: int, time_usec: i
     return _frame(seq, sysid, compid, MSG_ID_HIL_ACTUATOR_CONTROLS, _ACT_EXTRA, payload)
 
 
-def _payload(datagram: bytes, msg_id: int, extra: bytes, full_len: int, pad: bytes) -> tuple[bytes, int] | None:
-    """(the zero-padded payload, the offset of its seq byte) if ``datagram`` is exactly one valid frame of
-    ``msg_id``: MAVLink 2 unsigned first (our own plant's, the hot case), then signed, then MAVLink 1."""
+def _payload(datagram: bytes, msg_id: bytes, extra: bytes, full_len: int, pad: bytes) -> bytes | None:
+    """The zero-padded payload if ``datagram`` is exactly one valid frame of ``msg_id`` (3 bytes, LE). MAVLink 2
+    unsigned first, in the shape of the original check (our own plant's frames, the hot case); then
+    ``_payload_other`` for signed MAVLink 2 and MAVLink 1."""
+    n = len(datagram)
+    plen = n - HEADER_LEN - CRC_LEN
+    if (0 < plen <= full_len and datagram[0] == MAGIC_V2 and datagram[1] == plen and datagram[2] == 0
+            and datagram[7:10] == msg_id):
+        end = n - CRC_LEN
+        if crc_mcrf4xx(datagram[1:end] + extra) != datagram[end] | (datagram[end + 1] << 8):
+            return None
+        if plen == full_len:
+            return datagram[HEADER_LEN:end]
+        return datagram[HEADER_LEN:end] + pad[plen:]
+    return _payload_other(datagram, msg_id, extra, full_len, pad)
+
+
+def _payload_other(datagram: bytes, msg_id: bytes, extra: bytes, full_len: int, pad: bytes) -> bytes | None:
+    """Signed MAVLink 2 (the 13 signature bytes after the CRC are not checked here) or MAVLink 1."""
     n = len(datagram)
     if n < HEADER_LEN_V1 + 1 + CRC_LEN:
         return None
-    magic = datagram[0]
-    plen = datagram[1]
+    magic, plen = datagram[0], datagram[1]
     if magic == MAGIC_V2:
-        flags = datagram[2]
+        # Only the signed flag is known; wrong length or other message: not ours.
         end = HEADER_LEN + plen
-        # Unknown incompat flags: a frame we cannot read correctly; wrong length or other message: not ours.
-        if (flags & ~IFLAG_SIGNED or n != end + CRC_LEN + (SIGNATURE_LEN if flags else 0) or plen < 1
-                or plen > full_len or datagram[7] | datagram[8] << 8 | datagram[9] << 16 != msg_id):
+        if (datagram[2] != IFLAG_SIGNED or n != end + CRC_LEN + SIGNATURE_LEN or plen < 1 or plen > full_len
+                or datagram[7:10] != msg_id):
             return None
-        start, seq_at = HEADER_LEN, 4
+        start = HEADER_LEN
     elif magic == MAGIC_V1:
         end = HEADER_LEN_V1 + plen
-        if n != end + CRC_LEN or plen < 1 or plen > full_len or datagram[5] != msg_id:
+        if n != end + CRC_LEN or plen < 1 or plen > full_len or msg_id[1:] != b"\x00\x00" or datagram[5] != msg_id[0]:
             return None
-        start, seq_at = HEADER_LEN_V1, 2
+        start = HEADER_LEN_V1
     else:
         return None
     if crc_mcrf4xx(datagram[1:end] + extra) != datagram[end] | (datagram[end + 1] << 8):
         return None
-    if plen == full_len:
-        return datagram[start:end], seq_at
-    return datagram[start:end] + pad[plen:], seq_at
+    return datagram[start:end] + pad[plen:]
 
 
 def is_signed(frame: bytes) -> bool:
@@ -226,29 +242,29 @@ _make_sensor = _fast_constructor(HilSensor)
 
 def decode_hil_actuator_controls(datagram: bytes) -> HilActuatorControls | None:
     """HIL_ACTUATOR_CONTROLS from one complete frame, or None (use pymavlink then)."""
-    got = _payload(datagram, MSG_ID_HIL_ACTUATOR_CONTROLS, _ACT_EXTRA, ACT_PAYLOAD_LEN, _ACT_PAD)
-    if got is None:
+    p = _payload(datagram, _ACT_ID, _ACT_EXTRA, ACT_PAYLOAD_LEN, _ACT_PAD)
+    if p is None:
         return None
-    p, i = got
     v = _ACT.unpack(p)
+    i = 4 if datagram[0] == MAGIC_V2 else 2  # seq, sysid, compid: after the MAVLink 2 or the MAVLink 1 header
     return _make_act(datagram[i], datagram[i + 1], datagram[i + 2], v[0], v[2:18], v[18], v[1])
 
 
 def decode_hil_sensor(datagram: bytes) -> HilSensor | None:
     """HIL_SENSOR from one complete frame, or None (use pymavlink then)."""
-    got = _payload(datagram, MSG_ID_HIL_SENSOR, _SENS_EXTRA, SENS_PAYLOAD_LEN, _SENS_PAD)
-    if got is None:
+    p = _payload(datagram, _SENS_ID, _SENS_EXTRA, SENS_PAYLOAD_LEN, _SENS_PAD)
+    if p is None:
         return None
-    p, i = got
     v = _SENS.unpack(p)
+    i = 4 if datagram[0] == MAGIC_V2 else 2  # seq, sysid, compid: after the MAVLink 2 or the MAVLink 1 header
     return _make_sensor(datagram[i], datagram[i + 1], datagram[i + 2], v[0], v[1:4], v[4:7], v[7:10],
                         v[10], v[11], v[12], v[13], v[14], v[15])
 
 
 def decode_esc_status(datagram: bytes) -> tuple[int, int, tuple[int, int, int, int]] | None:
     """(time_usec, index, rpm of its four ESCs) from one complete ESC_STATUS frame, or None."""
-    got = _payload(datagram, MSG_ID_ESC_STATUS, _ESC_EXTRA, ESC_PAYLOAD_LEN, _ESC_PAD)
-    if got is None:
+    p = _payload(datagram, _ESC_ID, _ESC_EXTRA, ESC_PAYLOAD_LEN, _ESC_PAD)
+    if p is None:
         return None
-    v = _ESC.unpack(got[0])
+    v = _ESC.unpack(p)
     return v[0], v[13], (v[1], v[2], v[3], v[4])
