@@ -10,7 +10,9 @@ port N."). PX4 retries every 500 us with a busy loop; here every
 ``RETRY_S``, because the retry shares an event loop (which rounds its
 timers to whole milliseconds anyway) and two cores with the ground links.
 Unlike PX4, a lost connection is retried the same way, so a restarted
-simulator is picked up as on UDP.
+simulator is picked up as on UDP. A peer that accepts and hangs up before
+sending one MAVLink frame (something else on the port, a proxy) is retried
+with a doubling pause up to ``RETRY_MAX_S`` and said once, not once a try.
 
 The byte stream is reframed (autopilot/mavlink/framing.py): each complete
 frame, and each run of junk between frames, is handed to ``on_frame`` as one
@@ -38,6 +40,8 @@ from autopilot.mavlink.link import Addr, MavLink
 
 log = logging.getLogger(__name__)
 RETRY_S = 0.05
+RETRY_MAX_S = 1.0  # backoff ceiling for a peer that accepts and hangs up without a frame (not a simulator)
+CONNECT_TIMEOUT_S = 1.0  # a host that drops SYNs would otherwise hold a stop for the kernel's ~2 min
 WRITE_BUFFER_HIGH = 64 * 1024  # beyond this the simulator is not reading: drop frames rather than queue seconds
 
 
@@ -118,30 +122,41 @@ class TcpClientLink:
         host, port = self.remote
         log.info("Waiting for simulator to accept connection on TCP port %d", port)
         stopping = asyncio.ensure_future(stop.wait())  # owned: cancelled and awaited below
+        pause, quiet = RETRY_S, False  # quiet: the last connection gave no frame, and we said so
         try:
             while not stop.is_set():
-                conn = await self._connect(loop)
+                conn = await self._connect(loop, quiet)
                 if conn is None:
-                    await asyncio.wait([stopping], timeout=RETRY_S)
+                    await asyncio.wait([stopping], timeout=pause)
                     continue
+                frames = self.splitter.frames
                 await asyncio.wait([stopping, conn.closed], return_when=asyncio.FIRST_COMPLETED)
                 self.close()
-                if not stop.is_set():
+                if stop.is_set():
+                    break
+                if self.splitter.frames > frames:
+                    pause, quiet = RETRY_S, False
                     log.warning("simulator closed the TCP connection; waiting for it on TCP port %d", port)
+                    continue
+                if not quiet:
+                    log.warning("%s:%d accepted and closed without a MAVLink frame: not a simulator? retrying "
+                                "every <= %g s", host, port, RETRY_MAX_S)
+                pause, quiet = min(2.0 * pause, RETRY_MAX_S), True
+                await asyncio.wait([stopping], timeout=pause)
         finally:
             stopping.cancel()
             await asyncio.gather(stopping, return_exceptions=True)
             self.close()
 
-    async def _connect(self, loop: asyncio.AbstractEventLoop) -> _Conn | None:
+    async def _connect(self, loop: asyncio.AbstractEventLoop, quiet: bool = False) -> _Conn | None:
         host, port = self.remote
         sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         sock.setblocking(False)
         try:
-            await loop.sock_connect(sock, (host, port))
+            await asyncio.wait_for(loop.sock_connect(sock, (host, port)), CONNECT_TIMEOUT_S)
             transport, conn = await loop.create_connection(lambda: _Conn(self), sock=sock)
-        except OSError as exc:  # refused while the simulator is not up yet: normal
+        except (OSError, TimeoutError) as exc:  # refused while the simulator is not up yet: normal
             sock.close()
             log.debug("sim link: connect to %s:%d: %s", host, port, exc)
             return None
@@ -150,7 +165,7 @@ class TcpClientLink:
         peer = transport.get_extra_info("peername")
         self.peer = (str(peer[0]), int(peer[1])) if peer else self.remote
         self.connects += 1
-        log.info("Simulator connected on TCP port %d.", port)
+        log.log(logging.DEBUG if quiet else logging.INFO, "Simulator connected on TCP port %d.", port)
         if self._on_connected is not None:
             self._on_connected(self.socket_fileno())
         return conn
