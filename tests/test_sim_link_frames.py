@@ -140,3 +140,25 @@ def test_with_a_key_badly_signed_samples_are_refused_with_a_reason_and_good_ones
     assert stats["steps"] == 20
     assert stats["links"]["sim"]["reasons"] == {"bad signature from the plant": 20}
     assert "bad signature from the plant" in daemon.log_path.read_text()
+
+
+def test_a_tcp_peer_that_hangs_up_without_a_frame_is_retried_and_said_once(tmp_path: Path) -> None:
+    """Something else on the simulator's port (here: accepts, says junk, hangs up): retried, one warning."""
+    listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(4)
+    listener.settimeout(harness.TIMEOUT_S)
+    daemon = harness.start_daemon(tmp_path, listener.getsockname()[1], harness.free_udp_port(),
+                                  harness.free_udp_port(), transport="tcp")
+    try:
+        for _ in range(4):
+            conn, _ = listener.accept()
+            conn.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n")
+            conn.close()
+    finally:
+        assert daemon.stop() == 0
+        listener.close()
+    log = daemon.log_path.read_text()
+    assert log.count("accepted and closed without a MAVLink frame") == 1, log
+    assert "Traceback" not in log
+    assert links_json(tmp_path)["links"]["sim"]["rejected"] >= 3  # the junk of each hang-up before the last, counted
