@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import dataclasses
 import logging
 import math
 from dataclasses import dataclass
@@ -30,10 +29,10 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.core.flip import ALTITUDE_AFTER_ROTATION_S, DOUBLE_FLIP, FlipSpec, FlipTrajectory
+from autopilot.core.flip import ALTITUDE_AFTER_ROTATION_S, FlipSpec, FlipTrajectory
 from autopilot.core.frames import Quat, q_conj, q_from_euler, q_mul, tilt_rad
 from autopilot.gcs.errors import GcsError
-from autopilot.gcs.flip_plan import FlipPath, FlipPlan, plan_flip
+from autopilot.gcs.flip_plan import FlipPath, FlipPlan, FlipRequest, plan_flip
 from autopilot.gcs.offboard import PRE_STREAM_S, SetpointStream, enter_offboard
 from autopilot.gcs.vehicle import Vehicle, at_altitude
 from autopilot.identity.mav_enums import LandedState
@@ -50,25 +49,6 @@ ALIAS_WARN_RAD = math.radians(120.0)
 STABLE_SAMPLES = 10  # consecutive LOCAL_POSITION_NED samples of steady, level hover before flipping
 STABLE_CLIMB_M_S = 0.2
 STABLE_TILT_RAD = math.radians(3.0)
-
-
-@dataclass(frozen=True)
-class FlipRequest:
-    axis: int  # 0 roll, 1 pitch
-    turns: float  # signed
-    altitude_m: float = 5.0
-    rate_max_rad_s: float = 0.0  # 0 = default (vehicle's FLIP_W_MAX onboard, 26 rad/s streamed)
-    ramp_s: float = 0.0  # 0 = default (FLIP_RAMP_T onboard, 0.2 s streamed)
-    stream: bool = False
-
-    def spec(self) -> FlipSpec:
-        """The eq 14 trajectory: the double flip's shape (core DOUBLE_FLIP) for what the request leaves at 0
-        (ValueError if bad)."""
-        d = DOUBLE_FLIP
-        ramp = self.ramp_s or d.ramp_up_s
-        return dataclasses.replace(d, axis=self.axis, turns=self.turns,
-                                   rate_max_rad_s=self.rate_max_rad_s or d.rate_max_rad_s, ramp_up_s=ramp,
-                                   ramp_down_s=ramp)
 
 
 @dataclass(frozen=True)

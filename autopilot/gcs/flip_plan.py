@@ -1,4 +1,5 @@
-"""Which path ``gcs flip`` takes, from the vehicle's state and parameters, or why it takes none.
+"""What ``gcs flip`` is asked (``FlipRequest``) and which path it takes, from the vehicle's state and parameters,
+or why it takes none.
 
 - onboard, disarmed vehicle: arm, take off, flip and land as one onboard
   sequence (autopilot/gcs/flip.py);
@@ -13,19 +14,36 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from enum import Enum
-from typing import TYPE_CHECKING
 
+from autopilot.core.flip import DOUBLE_FLIP, FlipSpec
 from autopilot.gcs import params
 from autopilot.gcs.errors import Refused
 from autopilot.gcs.vehicle import Vehicle
 from autopilot.identity.mav_enums import LandedState
 from autopilot.identity.px4_modes import FlightMode
 
-if TYPE_CHECKING:
-    from autopilot.gcs.flip import FlipRequest
+
+@dataclass(frozen=True)
+class FlipRequest:
+    axis: int  # 0 roll, 1 pitch
+    turns: float  # signed
+    altitude_m: float = 5.0
+    rate_max_rad_s: float = 0.0  # 0 = default (vehicle's FLIP_W_MAX onboard, 26 rad/s streamed)
+    ramp_s: float = 0.0  # 0 = default (FLIP_RAMP_T onboard, 0.2 s streamed)
+    stream: bool = False
+
+    def spec(self) -> FlipSpec:
+        """The eq 14 trajectory: the double flip's shape (core DOUBLE_FLIP) for what the request leaves at 0
+        (ValueError if bad)."""
+        d = DOUBLE_FLIP
+        ramp = self.ramp_s or d.ramp_up_s
+        return dataclasses.replace(d, axis=self.axis, turns=self.turns,
+                                   rate_max_rad_s=self.rate_max_rad_s or d.rate_max_rad_s, ramp_up_s=ramp,
+                                   ramp_down_s=ramp)
 
 
 class FlipPath(Enum):
