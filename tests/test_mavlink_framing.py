@@ -60,6 +60,10 @@ def test_junk_between_frames_comes_out_as_separate_runs_and_the_frames_still_do(
         f = rng.choice(FRAMES)
         parts += [junk, f]
         want.append(f)
+    # A false magic byte in the last junk may claim a frame longer than what follows: the stream goes on,
+    # and 280 bytes (the longest frame) of good frames after it settle the claim.
+    parts += [FRAMES[4]] * 4
+    want += [FRAMES[4]] * 4
     splitter = FrameSplitter()
     stream = b"".join(parts)
     got = feed_in_pieces(splitter, stream, [rng.randint(0, 400) for _ in range(6)])

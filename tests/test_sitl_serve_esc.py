@@ -16,6 +16,7 @@ import struct
 import yaml
 from pymavlink.generator import mavcrc
 
+from autopilot.mavlink.framing import FrameSplitter
 from sitl.server.truth_log import COLUMNS, ROTOR_COLUMNS
 
 from sitl_helpers import RATE_HZ, STEP_US, VEHICLE_FILE, airborne_scenario
@@ -49,12 +50,20 @@ def esc_vehicle(tmp_path):
     return path
 
 
+def frames(ctl):
+    """Each frame the plant sends, whole: a datagram is one, a TCP stream is cut back into them."""
+    splitter = FrameSplitter()
+    while True:
+        yield from splitter.feed(ctl.sock.recv(65536))
+
+
 def fly_collecting_esc(ctl, n: int, command):
     """Answer n samples; the ESC_STATUS that came before each HIL_SENSOR, None where none did."""
     by_time: dict[int, tuple] = {}
     pending = None
+    incoming = frames(ctl)
     while len(by_time) < n:
-        data, _ = ctl.sock.recvfrom(4096)
+        data = next(incoming)
         esc = decode_esc_status(data)
         if esc is not None:
             assert pending is None  # one per HIL_SENSOR
