@@ -32,8 +32,9 @@ refused and counted by reason. Unsigned (or foreign, below) heartbeats are
 ignored, not counted, so they cannot keep the GCS-loss failsafe from firing; telemetry still flows
 to whoever sends anything. ``--gcs-sysids`` additionally limits everything but
 the read-only requests to the listed system ids, with or without a key. The
-sim link stays unsigned: the plant holds no key and the hot-path codec
-(autopilot/mavlink/codec.py) handles only unsigned frames.
+daemon's side of the sim link stays unsigned (the plant holds no key); a
+plant that signs its own frames has them checked against this key when one
+is set, and ignored otherwise (autopilot/daemon/sim_frames.py).
 """
 
 from __future__ import annotations
