@@ -118,6 +118,8 @@ def test_mavlink1_and_signed_hil_sensors_step_the_loop(tmp_path: Path, transport
     stats = links_json(tmp_path)
     assert stats["steps"] == 50
     assert stats["links"]["sim"]["rejected"] == 0
+    assert stats["plant_mavlink1" if form == "mavlink1" else "plant_signed"] == 50
+    assert (stats["sim_tcp"] is None) == (transport == "udp")
     said = "sends MAVLink 1" if form == "mavlink1" else "signs its frames and no signing key is set"
     assert said in daemon.log_path.read_text()
 

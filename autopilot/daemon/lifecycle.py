@@ -216,7 +216,7 @@ class Daemon:
         log_dir = self.cfg.log_dir
         self.stepper.write_stats(log_dir / "latency.json", log_dir / "step_timing.csv")
         stats = link_stats(self.links, self.handler.counters, self.gate, self.pump, self.ground.steps_behind,
-                           self.stepper)
+                           self.stepper, self.sim_tcp)
         write_link_stats(stats, self.gate.active, log_dir / "links.json")
         self.flush_logs()
         for link in self.links.values():
