@@ -4,7 +4,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from sitl_helpers import sitl  # noqa: F401  (the `python -m sitl serve` process fixture)
+from sitl_helpers import sitl, transport  # noqa: F401  (the `python -m sitl serve` process fixture, over UDP and TCP)
 from ulog_helpers import check_every_ulog
 
 

@@ -4,19 +4,27 @@ HIL_SENSOR (plant -> daemon) and HIL_ACTUATOR_CONTROLS (daemon -> plant)
 cross the sim link once per control step each; pymavlink costs ~4 µs to pack
 and ~7 µs to parse one (shared/design/performance-notes.md), this ~1 µs.
 
-Wire format: MAVLink 2, unsigned, common dialect. A frame is
+Wire format: MAVLink 2, common dialect. A frame is
 
-    0xFD len incompat compat seq sysid compid msgid(3, LE) payload crc(2, LE)
+    0xFD len incompat compat seq sysid compid msgid(3, LE) payload crc(2, LE) [signature(13)]
 
 with the payload's fields in pymavlink's size-sorted order, trailing zero
 bytes stripped (at least one byte kept, as pymavlink and the C library do),
 and the CRC-16/MCRF4XX (X.25) over everything after the magic plus the
-message's CRC_EXTRA byte.
+message's CRC_EXTRA byte. The encoders write unsigned MAVLink 2.
 
-Decoders accept exactly one complete, unsigned MAVLink 2 frame of their
-message id with a valid CRC and a payload no longer than the message's, and
-return ``None`` for anything else (signed, MAVLink 1, other ids, extension
-bytes, truncated, corrupt, trailing data): the caller then falls back to
+Decoders accept exactly one complete frame of their message id with a valid
+CRC and a payload no longer than the message's: MAVLink 2, unsigned or
+signed (incompat flag 0x01: the 13 signature bytes after the CRC are not
+checked here; ``is_signed`` tells the caller, whose policy it is, and
+``signature_ok`` checks one against a key), or MAVLink 1
+
+    0xFE len seq sysid compid msgid(1) payload crc(2, LE)
+
+(third-party simulators may send either; a MAVLink 1 payload carries no
+extension fields, which read as zero). They return ``None`` for anything
+else (unknown incompat flags, other ids, extension bytes beyond the
+message, truncated, corrupt, trailing data): the caller then falls back to
 pymavlink's parser, which handles every other case.
 
 Pure: no I/O, no clocks, no pymavlink import (the constants below are
@@ -26,6 +34,8 @@ pymavlink 2.4.50's common dialect; tests check them against it).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import hmac
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -38,9 +48,12 @@ except ImportError:  # pragma: no cover - the project depends on fastcrc
 
 _T = TypeVar("_T")
 MAGIC_V2 = 0xFD
+MAGIC_V1 = 0xFE
 IFLAG_SIGNED = 0x01
 HEADER_LEN = 10
+HEADER_LEN_V1 = 6
 CRC_LEN = 2
+SIGNATURE_LEN = 13  # link id (1), timestamp (6, 10 us units), SHA-256 tag truncated to 6 bytes
 
 MSG_ID_HIL_ACTUATOR_CONTROLS = 93
 CRC_EXTRA_HIL_ACTUATOR_CONTROLS = 47
@@ -61,7 +74,7 @@ _ACT_PAD = bytes(ACT_PAYLOAD_LEN)
 _SENS_PAD = bytes(SENS_PAYLOAD_LEN)
 _ACT_EXTRA = bytes((CRC_EXTRA_HIL_ACTUATOR_CONTROLS,))
 _SENS_EXTRA = bytes((CRC_EXTRA_HIL_SENSOR,))
-# Bytes 7..9 of a frame: the 24-bit message id.
+# Bytes 7..9 of a MAVLink 2 frame: the 24-bit message id (a MAVLink 1 frame has its low byte only, at 5).
 _ACT_ID = MSG_ID_HIL_ACTUATOR_CONTROLS.to_bytes(3, "little")
 _SENS_ID = MSG_ID_HIL_SENSOR.to_bytes(3, "little")
 ESC_PAYLOAD_LEN = _ESC.size  # 57
@@ -154,19 +167,58 @@ def encode_hil_actuator_controls(seq: int, sysid: int, compid: int, time_usec: i
 
 
 def _payload(datagram: bytes, msg_id: bytes, extra: bytes, full_len: int, pad: bytes) -> bytes | None:
-    """The zero-padded payload of ``datagram`` if it is exactly one valid frame of ``msg_id``."""
+    """The zero-padded payload if ``datagram`` is exactly one valid frame of ``msg_id`` (3 bytes, LE). MAVLink 2
+    unsigned first, in the shape of the original check (our own plant's frames, the hot case); then
+    ``_payload_other`` for signed MAVLink 2 and MAVLink 1."""
     n = len(datagram)
     plen = n - HEADER_LEN - CRC_LEN
-    # Not MAVLink 2, signed or unknown incompat flags, wrong length, other message: not ours.
-    if (plen < 1 or plen > full_len or datagram[0] != MAGIC_V2 or datagram[1] != plen or datagram[2] != 0
-            or datagram[7:10] != msg_id):
+    if (0 < plen <= full_len and datagram[0] == MAGIC_V2 and datagram[1] == plen and datagram[2] == 0
+            and datagram[7:10] == msg_id):
+        end = n - CRC_LEN
+        if crc_mcrf4xx(datagram[1:end] + extra) != datagram[end] | (datagram[end + 1] << 8):
+            return None
+        if plen == full_len:
+            return datagram[HEADER_LEN:end]
+        return datagram[HEADER_LEN:end] + pad[plen:]
+    return _payload_other(datagram, msg_id, extra, full_len, pad)
+
+
+def _payload_other(datagram: bytes, msg_id: bytes, extra: bytes, full_len: int, pad: bytes) -> bytes | None:
+    """Signed MAVLink 2 (the 13 signature bytes after the CRC are not checked here) or MAVLink 1."""
+    n = len(datagram)
+    if n < HEADER_LEN_V1 + 1 + CRC_LEN:
         return None
-    end = n - CRC_LEN
+    magic, plen = datagram[0], datagram[1]
+    if magic == MAGIC_V2:
+        # Only the signed flag is known; wrong length or other message: not ours.
+        end = HEADER_LEN + plen
+        if (datagram[2] != IFLAG_SIGNED or n != end + CRC_LEN + SIGNATURE_LEN or plen < 1 or plen > full_len
+                or datagram[7:10] != msg_id):
+            return None
+        start = HEADER_LEN
+    elif magic == MAGIC_V1:
+        end = HEADER_LEN_V1 + plen
+        if n != end + CRC_LEN or plen < 1 or plen > full_len or msg_id[1:] != b"\x00\x00" or datagram[5] != msg_id[0]:
+            return None
+        start = HEADER_LEN_V1
+    else:
+        return None
     if crc_mcrf4xx(datagram[1:end] + extra) != datagram[end] | (datagram[end + 1] << 8):
         return None
-    if plen == full_len:
-        return datagram[HEADER_LEN:end]
-    return datagram[HEADER_LEN:end] + pad[plen:]
+    return datagram[start:end] + pad[plen:]
+
+
+def is_signed(frame: bytes) -> bool:
+    """A MAVLink 2 frame carrying a signature (the decoders accept it; the caller decides)."""
+    return len(frame) > 2 and frame[0] == MAGIC_V2 and bool(frame[2] & IFLAG_SIGNED)
+
+
+def signature_ok(frame: bytes, key: bytes) -> bool:
+    """The signed ``frame``'s tag is SHA-256(key + frame up to the tag) truncated to 6 bytes (MAVLink 2
+    signing). The timestamp is not checked for replay: that needs per-stream state, the caller's."""
+    if not is_signed(frame) or len(frame) < HEADER_LEN + CRC_LEN + SIGNATURE_LEN:
+        return False
+    return hmac.compare_digest(hashlib.sha256(key + frame[:-6]).digest()[:6], frame[-6:])
 
 
 def _fast_constructor(cls: type[_T]) -> Callable[..., _T]:
@@ -194,7 +246,8 @@ def decode_hil_actuator_controls(datagram: bytes) -> HilActuatorControls | None:
     if p is None:
         return None
     v = _ACT.unpack(p)
-    return _make_act(datagram[4], datagram[5], datagram[6], v[0], v[2:18], v[18], v[1])
+    i = 4 if datagram[0] == MAGIC_V2 else 2  # seq, sysid, compid: after the MAVLink 2 or the MAVLink 1 header
+    return _make_act(datagram[i], datagram[i + 1], datagram[i + 2], v[0], v[2:18], v[18], v[1])
 
 
 def decode_hil_sensor(datagram: bytes) -> HilSensor | None:
@@ -203,7 +256,8 @@ def decode_hil_sensor(datagram: bytes) -> HilSensor | None:
     if p is None:
         return None
     v = _SENS.unpack(p)
-    return _make_sensor(datagram[4], datagram[5], datagram[6], v[0], v[1:4], v[4:7], v[7:10],
+    i = 4 if datagram[0] == MAGIC_V2 else 2  # seq, sysid, compid: after the MAVLink 2 or the MAVLink 1 header
+    return _make_sensor(datagram[i], datagram[i + 1], datagram[i + 2], v[0], v[1:4], v[4:7], v[7:10],
                         v[10], v[11], v[12], v[13], v[14], v[15])
 
 
