@@ -105,6 +105,7 @@ def test_status_without_a_vehicle_exits_3_within_the_timeout() -> None:
 
 # -- parameters -----------------------------------------------------------------------------------------
 def test_param_set_of_a_valid_float_is_read_back_by_param_get(vehicle: Vehicle) -> None:
+    before = vehicle.gcs("param", "get", "MPC_THR_HOVER").stdout.split()[-1]
     try:
         r = vehicle.gcs("param", "set", "MPC_THR_HOVER", "0.35")
         assert r.returncode == 0, r.stderr
@@ -112,7 +113,7 @@ def test_param_set_of_a_valid_float_is_read_back_by_param_get(vehicle: Vehicle) 
         r = vehicle.gcs("param", "get", "MPC_THR_HOVER")
         assert (r.returncode, r.stdout.strip()) == (0, "MPC_THR_HOVER 0.35"), r.stderr
     finally:
-        assert vehicle.gcs("param", "set", "MPC_THR_HOVER", "0.33").returncode == 0
+        assert vehicle.gcs("param", "set", "MPC_THR_HOVER", before).returncode == 0
 
 
 def test_param_set_of_an_int_travels_bytewise_and_is_read_back(vehicle: Vehicle) -> None:
@@ -124,11 +125,12 @@ def test_param_set_of_an_int_travels_bytewise_and_is_read_back(vehicle: Vehicle)
 
 
 def test_out_of_range_param_set_exits_4_with_the_vehicles_reason(vehicle: Vehicle) -> None:
+    before = vehicle.gcs("param", "get", "MPC_THR_HOVER").stdout.strip()
     r = vehicle.gcs("param", "set", "MPC_THR_HOVER", "5")
     assert r.returncode == 4
     last = r.stderr.strip().splitlines()[-1]
     assert "refused" in last and "max 0.9" in last, r.stderr
-    assert vehicle.gcs("param", "get", "MPC_THR_HOVER").stdout.strip() == "MPC_THR_HOVER 0.33"
+    assert vehicle.gcs("param", "get", "MPC_THR_HOVER").stdout.strip() == before
 
 
 def test_a_fraction_for_an_int_param_exits_2_without_sending(vehicle: Vehicle) -> None:

@@ -43,6 +43,7 @@ from autopilot.params.bind import apply_param_changes, build_flight_core, comman
 from autopilot.params.defs import PARAM_DEFS
 from autopilot.params.registry import ParamRegistry
 from autopilot.params.saver import save_when_changed
+from autopilot.params.vehicle_defaults import vehicle_defaults
 
 log = logging.getLogger(__name__)
 LINK_IDS = {"gcs": 1, "api": 2}  # MAVLink 2 signing link ids of our outgoing streams
@@ -66,6 +67,8 @@ class Daemon:
         self.cfg = cfg
         self.stop = asyncio.Event()
         self.params = ParamRegistry(PARAM_DEFS)
+        for refused in self.params.rebase_defaults(vehicle_defaults(cfg.vehicle)):
+            log.warning("params: %s", refused)
         cfg.log_dir.mkdir(parents=True, exist_ok=True)
         self.params_path = cfg.params_file or cfg.log_dir / "params.yaml"
         warnings = store.load(self.params, self.params_path)

@@ -123,8 +123,30 @@ class ParamRegistry:
         return changed
 
     def reset_to_defaults(self) -> None:
-        for d in self._defs:
-            self.set(d.name, d.default)
+        for d, default in zip(self._defs, self._defaults):
+            self.set(d.name, default)
+
+    def rebase_defaults(self, defaults: dict[str, float]) -> list[str]:
+        """New defaults for some parameters (the vehicle file's, before the parameter file is read): a
+        parameter still at its old default moves to the new one. One reason per default refused (unknown,
+        or outside the parameter's range); those keep theirs."""
+        refused = []
+        for name, value in defaults.items():
+            i = self._index.get(name)
+            if i is None:
+                refused.append(f"{name}: unknown parameter")
+                continue
+            d = self._defs[i]
+            reason = self._check(d, value)
+            if reason:
+                refused.append(f"{name} default {value!r} from the vehicle: {reason}; {self._defaults[i]} kept")
+                continue
+            new = self._canonical(d, value)
+            old = self._defaults[i]
+            self._defaults = self._defaults[:i] + (new,) + self._defaults[i + 1:]
+            if self._values[i] == old:
+                self.set(name, new)
+        return refused
 
     @staticmethod
     def _check(d: ParamDef, value: object) -> str:
