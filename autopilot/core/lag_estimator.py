@@ -152,7 +152,7 @@ class LagEstimator:
                 if best != cur and score[best] < SWITCH_MARGIN * score[cur]:
                     self.choice = best
                     changed = True
-            if self._n > 10 and not changed:
+            elif self._n > 10:
                 best = self._thrust.choose(self.choice, keep)
                 if best != self.choice:
                     self.choice = best
