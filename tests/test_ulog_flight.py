@@ -26,6 +26,8 @@ from autopilot.params import store
 from autopilot.params.defs import PARAM_DEFS
 from autopilot.params.registry import ParamRegistry
 from autopilot.params.types import to_float32
+from autopilot.params.vehicle_defaults import vehicle_defaults
+from autopilot.params.vehicle_file import load_vehicle
 from sitl.eval.flight_report import load_csv, load_ulog_record, summarize
 
 import harness
@@ -77,7 +79,8 @@ def test_the_rotation_integrated_from_vehicle_angular_velocity_matches_the_truth
 
 
 def test_every_parameter_is_logged_with_its_value_at_arming(flown: Flown) -> None:
-    expected = ParamRegistry(PARAM_DEFS)
+    expected = ParamRegistry(PARAM_DEFS)  # as the daemon builds it: defaults from its vehicle file, then the file
+    assert not expected.rebase_defaults(vehicle_defaults(load_vehicle(harness.REPO / "config" / "vehicle.yaml")))
     assert not store.load(expected, flown.path.parent.parent / "params.yaml")
     logged = flown.ulog.initial_parameters
     assert set(logged) == set(expected.names())
