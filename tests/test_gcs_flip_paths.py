@@ -88,3 +88,17 @@ def test_the_streamed_flip_scales_its_thrust_by_the_vehicles_own_mpc_thr_hover(t
     assert thrusts, "no setpoints streamed"
     assert thrusts[0] == f32(hover)  # the level pre-stream, before the rotation: exactly the hover thrust
     assert max(thrusts) == pytest.approx(DOUBLE_FLIP.thrust_elevation * hover, rel=1e-6)
+
+
+def test_a_flip_past_the_vehicle_s_authority_is_refused_with_the_reason_and_it_keeps_hovering(
+        own_vehicle: Vehicle) -> None:
+    """Issue 14: 40 rad/s in 0.05 s is 800 rad/s^2, twice the paper vehicle's 390 on roll: refused in the
+    COMMAND_ACK (the ground station's exit 4 and the reason); the vehicle stays armed and does not roll."""
+    v = own_vehicle
+    assert v.gcs("arm").returncode == 0
+    assert v.gcs("takeoff", "5").returncode == 0
+    r = v.gcs("flip", "--axis", "roll", "--turns", "1", "--rate-max", "40", "--ramp", "0.05")
+    assert r.returncode == 4, (r.stdout, r.stderr)
+    assert "needs 800 rad/s^2 on axis r" in r.stderr, r.stderr
+    assert fields(v.gcs("status").stdout)["armed"] == "yes"
+    assert abs(truth_rotation_deg(v.tmp, WX)) < 10.0

@@ -38,6 +38,8 @@ class CommanderConfig:
     flip_thrust_frac: float
     flip_thrust_elevation: float
     flip_ff_preview_s: float
+    flip_accel_max_rad_s2: tuple[float, float, float]  # each axis's torque bound over its inertia
+    gravity_m_s2: float
     weight_n: float
     idle_thrust_n: float
     limits: ModeLimits

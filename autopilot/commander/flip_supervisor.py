@@ -5,7 +5,12 @@ progress and the phase last reported (STATUSTEXT ``FLIP: <PHASE>``), the
 settle timer that decides ``FLIP: complete, level``, a flip queued during
 AUTO.TAKEOFF and its steady-hover timer, and the land-after timer. The
 commander keeps the gating that is about its own state (armed, failsafe,
-mode) and the mode changes; this module says when they are due. All timers
+mode) and the mode changes; this module says when they are due. A flip is
+refused (in the COMMAND_ACK) when it does not fit the vehicle's authority or
+the height its fall will cost; one that turns 30 deg past its command is
+aborted to level recovery (LOITER); and ``FLIP: complete, level`` is said
+only when the rotation ended within 10 deg of it (autopilot/core/flip_fit.py).
+All timers
 count sensor time, so a scripted arm-takeoff-flip-land flight is
 deterministic in lockstep.
 """
@@ -21,6 +26,7 @@ from autopilot.commander.types import ACCEPTED, CmdResult
 from autopilot.core.estimator import Estimator
 from autopilot.core.flight_core import Setpoint
 from autopilot.core.flip import FlipPhase, FlipSpec
+from autopilot.core.flip_fit import RotationWatch, check_flip_fits
 from autopilot.core.flip_runner import FlipRefused, FlipRunner, check_flip_start, ff_preview_s
 from autopilot.core.frames import norm, tilt_rad
 from autopilot.identity.mav_enums import Result, Severity
@@ -36,6 +42,12 @@ QUEUE_VZ_M_S = 0.2  # a queued flip waits for |vz| below this ...
 QUEUE_Z_ERR_M = 0.3  # ... and the altitude within this of the hold
 
 EmitFn = Callable[[Severity, str], None]
+
+
+def _check_fits(spec: FlipSpec, altitude_m: float, cfg: CommanderConfig) -> None:
+    """The vehicle's authority and the height the flip will cost (autopilot/core/flip_fit.py)."""
+    check_flip_fits(spec, cfg.flip_accel_max_rad_s2, altitude_m, cfg.gravity_m_s2,
+                    cfg.limits.thrust_max_n / cfg.weight_n)
 
 
 def flip_spec(cfg: CommanderConfig, axis: int, turns: float, rate_max_rad_s: float, ramp_s: float) -> FlipSpec:
@@ -61,6 +73,7 @@ class FlipSupervisor:
         self._emit = emit
         self._runner: FlipRunner | None = None
         self._phase: FlipPhase | None = None
+        self._watch: RotationWatch | None = None  # the running flip's rotation so far
         self._settle_s = 0.0
         self._queued: tuple[FlipSpec, bool] | None = None
         self.modelled_lag_s = 0.0  # the flight core's motor-model lag, kept current by the commander
@@ -95,6 +108,10 @@ class FlipSupervisor:
         if taking_off:
             if takeoff_z_m > home_z_m - cfg.flip_min_alt_m:
                 return CmdResult(Result.DENIED, "Flip denied: takeoff altitude below FLIP_MIN_ALT")
+            try:  # refused now, in the ACK, if it cannot fit at the takeoff's height (checked again at the start)
+                _check_fits(spec, home_z_m - takeoff_z_m, cfg)
+            except FlipRefused as exc:
+                return CmdResult(Result.DENIED, f"Flip denied: {exc}")
             self.queue(spec, land_after)
             return ACCEPTED
         if not stable:
@@ -110,6 +127,7 @@ class FlipSupervisor:
         """The flip command in stable flight: start it unless the vehicle is tilted or too low."""
         try:
             check_flip_start(est.q, altitude_m, cfg.flip_min_alt_m, cfg.flip_max_tilt_rad)
+            _check_fits(spec, altitude_m, cfg)
         except FlipRefused as exc:
             return CmdResult(Result.DENIED, f"Flip denied: {exc}")
         self._start(spec, land_after, est, cfg)
@@ -122,6 +140,7 @@ class FlipSupervisor:
         self._phase = None
         self._settle_s = 0.0
         self._land_after = land_after
+        self._watch = RotationWatch(spec)
         self._emit(Severity.INFO, f"FLIP: start {spec.turns:+g} turn(s) axis {'rpy'[spec.axis]}")
 
     def _end(self, text: str, severity: Severity = Severity.INFO) -> None:
@@ -160,6 +179,7 @@ class FlipSupervisor:
             self._wait_s = 0.0
             try:
                 check_flip_start(est.q, home_z_m - est.z_m, cfg.flip_min_alt_m, cfg.flip_max_tilt_rad)
+                _check_fits(spec, home_z_m - est.z_m, cfg)
             except FlipRefused as exc:
                 self._emit(Severity.WARNING, f"FLIP: queued flip refused: {exc}")
                 return
@@ -168,7 +188,13 @@ class FlipSupervisor:
     def setpoint(self, sp: Setpoint, est: Estimator, dt: float) -> FlipDone | None:
         """Fill ``sp`` from the running flip (``active`` must be true), reporting each new phase;
         a FlipDone once the vehicle has stayed level and still after the trajectory."""
-        assert self._runner is not None
+        assert self._runner is not None and self._watch is not None
+        watch = self._watch
+        watch.update(est.last_gyro_rad_s, dt)
+        if watch.over:  # turned 30 deg past the command: level recovery (LOITER), no land-after
+            done = FlipDone(self._runner.z_hold_m, False)
+            self._end(f"FLIP: aborted, over-rotation {watch.text()}", Severity.WARNING)
+            return done
         phase = self._runner.setpoint(sp)
         if phase != self._phase:
             self._phase = phase
@@ -180,7 +206,10 @@ class FlipSupervisor:
         if self._settle_s < LEVEL_HOLD_S:
             return None
         done = FlipDone(self._runner.z_hold_m, self._land_after)
-        self._end("FLIP: complete, level")
+        if watch.within:
+            self._end("FLIP: complete, level")
+        else:  # level again, but the rotation missed the command by more than 10 deg
+            self._end(f"FLIP: ended level, rotation {watch.text()}", Severity.WARNING)
         return done
 
     def advance(self, dt: float) -> None:

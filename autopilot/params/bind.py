@@ -73,6 +73,7 @@ def commander_config(reg: ParamRegistry, model: Vehicle, rate_hz: float) -> Comm
         thrust_max_n=4.0 * model.rotor_thrust_max_n, vel_max_up_m_s=float(g("MPC_Z_VEL_MAX_UP")),
         vel_max_down_m_s=float(g("MPC_Z_VEL_MAX_DN")))
     weight = model.mass_kg * model.gravity_m_s2
+    tb = model.torque_bounds_nm()
     return CommanderConfig(
         dt_nominal_s=1.0 / rate_hz, dt_min_s=defs.DT_MIN_SAMPLES.default / rate_hz,
         dt_max_s=defs.DT_MAX_SAMPLES.default / rate_hz,
@@ -88,6 +89,8 @@ def commander_config(reg: ParamRegistry, model: Vehicle, rate_hz: float) -> Comm
         flip_max_tilt_rad=math.radians(g("FLIP_MAX_TILT")), flip_thrust_frac=float(g("FLIP_THR_FRAC")),
         flip_thrust_elevation=float(g("FLIP_THR_ELEV")),
         flip_ff_preview_s=float(g("FLIP_FF_PREVIEW")),
+        flip_accel_max_rad_s2=(tb[0] / model.inertia_kg_m2[0], tb[1] / model.inertia_kg_m2[1],
+                               tb[2] / model.inertia_kg_m2[2]), gravity_m_s2=model.gravity_m_s2,
         weight_n=weight, idle_thrust_n=defs.IDLE_THRUST_MG.default * weight, limits=lim)
 
 
