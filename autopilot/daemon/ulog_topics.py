@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import struct
 
-from autopilot.core.frames import Quat, Vec3
+from autopilot.core.frames import Quat, Vec3, q_error, q_rotate_inv, sub
 from autopilot.daemon.ulog_file import Topic
 from autopilot.identity.px4_modes import FlightMode
 
@@ -79,22 +79,13 @@ NAN3 = (NAN, NAN, NAN)
 
 
 def sliding_variable(q: Quat, rate_rad_s: Vec3, q_d: Quat, rate_d_rad_s: Vec3, rho_1_s: float) -> Vec3:
-    """Eq 11's s = w~ + rho sign(q~0) q~v (autopilot/core/adrc.py), with w~ = w - R(q~)^T w_d."""
-    aw, ax, ay, az = q_d[0], -q_d[1], -q_d[2], -q_d[3]
-    bw, bx, by, bz = q
-    qw = aw * bw - ax * bx - ay * by - az * bz
-    qx = aw * bx + ax * bw + ay * bz - az * by
-    qy = aw * by - ax * bz + ay * bw + az * bx
-    qz = aw * bz + ax * by - ay * bx + az * bw
-    # R(q~)^T v = v + 2 qw (u x v) + 2 u x (u x v), u = -q~v
-    ux, uy, uz = -qx, -qy, -qz
-    vx, vy, vz = rate_d_rad_s
-    tx, ty, tz = 2.0 * (uy * vz - uz * vy), 2.0 * (uz * vx - ux * vz), 2.0 * (ux * vy - uy * vx)
-    rx = vx + qw * tx + (uy * tz - uz * ty)
-    ry = vy + qw * ty + (uz * tx - ux * tz)
-    rz = vz + qw * tz + (ux * ty - uy * tx)
-    rho = rho_1_s if qw >= 0.0 else -rho_1_s
-    return (rate_rad_s[0] - rx + rho * qx, rate_rad_s[1] - ry + rho * qy, rate_rad_s[2] - rz + rho * qz)
+    """Eq 11's s = w~ + rho sign(q~0) q~v, with w~ = w - R(q~)^T w_d, composed from the frame helpers as
+    tests/test_core_bounds.py composes the law (the core's written-out copy, autopilot/core/adrc.py, is
+    the hot path's; this runs off the control step)."""
+    qe = q_error(q_d, q)
+    w_err = sub(rate_rad_s, q_rotate_inv(qe, rate_d_rad_s))
+    rho = rho_1_s if qe[0] >= 0.0 else -rho_1_s
+    return (w_err[0] + rho * qe[1], w_err[1] + rho * qe[2], w_err[2] + rho * qe[3])
 
 
 class StepPacker:

@@ -162,7 +162,29 @@ class FrameTransport(Protocol):
     def close(self) -> None: ...
 
 
-class UdpTransport(asyncio.DatagramProtocol):
+class SocketInfo:
+    """What a FrameTransport says of its asyncio transport (``self.transport``, None without a socket), and
+    ``send`` through its ``send_bytes``: shared by UDP and the sim link's TCP client."""
+
+    transport: asyncio.BaseTransport | None
+    link: MavLink
+
+    def send_bytes(self, data: bytes, to: Addr | None = None) -> None:
+        raise NotImplementedError
+
+    def send(self, msg: Any, to: Addr | None = None) -> None:
+        self.send_bytes(self.link.pack(msg), to)
+
+    def socket_fileno(self) -> int:
+        sock = self.transport.get_extra_info("socket") if self.transport is not None else None
+        return sock.fileno() if sock is not None else -1
+
+    def local_port(self) -> int:
+        name = self.transport.get_extra_info("sockname") if self.transport is not None else None
+        return int(name[1]) if name else 0
+
+
+class UdpTransport(SocketInfo, asyncio.DatagramProtocol):
     """asyncio UDP endpoint feeding a handler and fanning sends out to peers."""
 
     def __init__(self, link: MavLink, default_remote: Addr | None,
@@ -210,17 +232,6 @@ class UdpTransport(asyncio.DatagramProtocol):
         for addr in ([to] if to is not None else self.targets()):
             self.transport.sendto(data, addr)
             self.link.sent += 1
-
-    def send(self, msg: Any, to: Addr | None = None) -> None:
-        self.send_bytes(self.link.pack(msg), to)
-
-    def socket_fileno(self) -> int:
-        sock = self.transport.get_extra_info("socket") if self.transport is not None else None
-        return sock.fileno() if sock is not None else -1
-
-    def local_port(self) -> int:
-        name = self.transport.get_extra_info("sockname") if self.transport is not None else None
-        return int(name[1]) if name else 0
 
     def close(self) -> None:
         if self.transport is not None:

@@ -33,10 +33,9 @@ import asyncio
 import logging
 import socket
 from collections.abc import Callable
-from typing import Any
 
 from autopilot.mavlink.framing import FrameSplitter
-from autopilot.mavlink.link import Addr, MavLink
+from autopilot.mavlink.link import Addr, MavLink, SocketInfo
 
 log = logging.getLogger(__name__)
 RETRY_S = 0.05
@@ -58,7 +57,7 @@ class _Conn(asyncio.Protocol):
             self.closed.set_result(exc)
 
 
-class TcpClientLink:
+class TcpClientLink(SocketInfo):
     """One TCP connection to the simulator at a time, re-made whenever it is lost, until ``stop``."""
 
     def __init__(self, link: MavLink, remote: Addr, on_frame: Callable[[bytes, Addr], None],
@@ -97,18 +96,6 @@ class TcpClientLink:
         self.link.log_frame(data)
         tr.write(data)
         self.link.sent += 1
-
-    def send(self, msg: Any, to: Addr | None = None) -> None:
-        self.send_bytes(self.link.pack(msg), to)
-
-    def socket_fileno(self) -> int:
-        """The connected socket's descriptor, or -1."""
-        sock = self.transport.get_extra_info("socket") if self.transport is not None else None
-        return sock.fileno() if sock is not None else -1
-
-    def local_port(self) -> int:
-        name = self.transport.get_extra_info("sockname") if self.transport is not None else None
-        return int(name[1]) if name else 0
 
     def close(self) -> None:
         if self.transport is not None:
