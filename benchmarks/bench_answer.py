@@ -34,7 +34,7 @@ from pathlib import Path
 from pymavlink.dialects.v20 import common as mavlink
 
 from benchmarks.bench_core import Row, _pct, format_rows
-from benchmarks.bench_load import Window, _fill
+from benchmarks.bench_load import Window, _fill, hover_at_3m
 from sitl.stack import Stack
 
 M = mavlink
@@ -55,10 +55,7 @@ def flight(tmp: Path, transport: str, window_s: float, rt_priority: int | None =
     hogs: list[subprocess.Popen[bytes]] = []
     try:
         g = s.gcs
-        g.wait_vehicle()
-        assert g.arm().result == M.MAV_RESULT_ACCEPTED, g.statustexts
-        assert g.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 3.0).result == M.MAV_RESULT_ACCEPTED
-        g.recv("HEARTBEAT", timeout_s=60, cond=lambda m: m.get_srcComponent() == 1 and m.custom_mode >> 24 == 3)
+        hover_at_3m(g)
         t0 = time.monotonic()
         time.sleep(window_s)
         idle = Window(t0, time.monotonic())

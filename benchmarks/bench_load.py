@@ -43,6 +43,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink
 
 from benchmarks.bench_core import Row, format_rows
+from sitl.gcs_client import Gcs
 from sitl.stack import Stack
 
 M = mavlink
@@ -183,6 +184,14 @@ def _fill(windows: list[Window], step_csv: Path, rtt_csv: Path) -> None:
                 w.rtt_us.append(float(rtt))
 
 
+def hover_at_3m(g: Gcs) -> None:
+    """Arm, take off to 3 m and wait for the daemon's LOITER (PX4 custom main mode 3 in the top byte)."""
+    g.wait_vehicle()
+    assert g.arm().result == M.MAV_RESULT_ACCEPTED, g.statustexts
+    assert g.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 3.0).result == M.MAV_RESULT_ACCEPTED
+    g.recv("HEARTBEAT", timeout_s=60, cond=lambda m: m.get_srcComponent() == 1 and m.custom_mode >> 24 == 3)
+
+
 def flight(tmp: Path, clients: int, hover_s: float, quiet_s: float = 0.0, rt_priority: int | None = None) -> LoadResult:
     """One flight: ``quiet_s`` of hover alone, then ``hover_s`` with ``clients`` ground stations (or alone);
     daemon and SITL under SCHED_FIFO at ``rt_priority`` if given (and granted)."""
@@ -191,10 +200,7 @@ def flight(tmp: Path, clients: int, hover_s: float, quiet_s: float = 0.0, rt_pri
               sitl_extra=["--stats-json", str(tmp / "sitl.json"), "--rtt-csv", str(tmp / "rtt.csv"), *rt])
     try:
         g = s.gcs
-        g.wait_vehicle()
-        assert g.arm().result == M.MAV_RESULT_ACCEPTED, g.statustexts
-        assert g.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 3.0).result == M.MAV_RESULT_ACCEPTED
-        g.recv("HEARTBEAT", timeout_s=60, cond=lambda m: m.get_srcComponent() == 1 and m.custom_mode >> 24 == 3)
+        hover_at_3m(g)
         m = re.search(r"local ports sim \d+ gcs (\d+) api (\d+)", s.daemon.stderr())
         assert m, s.daemon.stderr()
         ports = {"gcs": int(m[1]), "api": int(m[2])}

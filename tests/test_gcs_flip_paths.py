@@ -6,29 +6,19 @@ from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
-from test_gcs_cli import Vehicle, _start, fields
+import test_gcs_cli
+from test_gcs_cli import Vehicle, fields
 
 from autopilot.core.flip import DOUBLE_FLIP
 
 import harness
 
 T, WX = 0, 5  # truth columns (sitl/server/truth_log.py)
-
-
-@pytest.fixture
-def own_vehicle(tmp_path: Path) -> Iterator[Vehicle]:
-    """A fresh SITL (lockstep, --speed 0) + daemon."""
-    v, procs = _start(tmp_path)
-    try:
-        yield v
-    finally:
-        for p in reversed(procs):
-            p.stop()
+own_vehicle = test_gcs_cli.own_vehicle  # the fixture: a fresh SITL (lockstep, --speed 0) + daemon
 
 
 def truth_rotation_deg(tmp: Path, col: int) -> float:
