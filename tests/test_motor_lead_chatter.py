@@ -1,7 +1,7 @@
 """Issue 14 item 5: a motor lead that never chatters. In a steady hover the motor commands' standard deviation
 stays below 0.02 of full scale for any rotor lag from 5 to 80 ms, on the shipped vehicle files that have a noisy
-IMU (config/vehicle.yaml, with and without ESC telemetry, and config/vehicle_noisy.yaml; config/vehicle_ideal.yaml's
-IMU is noiseless), flown offline by the shipped defaults (config/controller.yaml) told the vehicle's lag.
+IMU (config/vehicle.yaml and the 5" racer config/vehicle_racer5.yaml, with and without ESC telemetry, and
+config/vehicle_noisy.yaml; config/vehicle_ideal.yaml's IMU is noiseless), flown offline by the shipped defaults (config/controller.yaml) told the vehicle's lag.
 
 Unbounded, the lead's gain alpha_e / alpha grows with the lag (3.9 at 50 ms, 6.2 at 80 ms for the 12 ms target),
 and on the realistic vehicle without telemetry a 50 ms rotor's hover ran into a limit cycle (std 0.27).
@@ -41,8 +41,19 @@ def hover(vehicle_file: str, lag_s: float, telemetry: bool) -> Scenario:
     return plant_at(scn, "motor_time_constant_s", lag_s)
 
 
-@pytest.mark.parametrize("vehicle_file, telemetry", [("vehicle.yaml", False), ("vehicle.yaml", True),
-                                                     ("vehicle_noisy.yaml", False)])
+FLOWN = [("vehicle.yaml", False), ("vehicle.yaml", True), ("vehicle_noisy.yaml", False),
+         ("vehicle_racer5.yaml", False), ("vehicle_racer5.yaml", True)]
+
+
+def test_every_shipped_vehicle_file_with_a_noisy_imu_is_flown_here():
+    for path in sorted(CONFIG.glob("vehicle*.yaml")):
+        v = load_vehicle(path)
+        if v.noise.gyro_noise_rad_s > 0.0 or v.imu.vibration_gyro_rad_s > 0.0:
+            assert (path.name, False) in FLOWN, path.name
+            assert not v.esc_telemetry.enabled or (path.name, True) in FLOWN, path.name
+
+
+@pytest.mark.parametrize("vehicle_file, telemetry", FLOWN)
 @pytest.mark.parametrize("lag_s", [0.005, 0.025, 0.05, 0.08])
 def test_the_hover_s_motor_commands_do_not_chatter(vehicle_file: str, telemetry: bool, lag_s: float) -> None:
     rec = run_offline(hover(vehicle_file, lag_s, telemetry), "adrc", seed=1).record

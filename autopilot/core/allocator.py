@@ -1,12 +1,16 @@
-"""Control allocation for an X quadrotor ("allocator controller", paper sec 3).
+"""Control allocation for a quadrotor ("allocator controller", paper sec 3).
 
 Collective thrust and body torques -> four rotor thrusts -> normalised rotor
-speed commands in PX4's quad-X order. Rotor thrusts are limited to
-[0, T_max]; when everything does not fit, roll/pitch torque wins over
-collective and yaw comes last (airmode-like): during a flip the collective
-is cut to ~0.2 mg and plain clipping would starve the torque (paper-notes
-"Allocation"). The torque and thrust actually delivered are returned so the
-ESO is fed what the rotors will produce, not what was asked.
+speed commands. Rotor thrusts are limited to [0, T_max]; when everything does
+not fit, roll/pitch torque wins over collective and yaw comes last
+(airmode-like): during a flip the collective is cut to ~0.2 mg and plain
+clipping would starve the torque (paper-notes "Allocation"). The torque and
+thrust actually delivered are returned so the ESO is fed what the rotors will
+produce, not what was asked.
+
+Rotors are in the layout's canonical order (counter-clockwise pair, then
+clockwise pair: autopilot/core/rotor_layout.py), which for PX4's quad-X is
+its output order; the flight core maps to and from output indices.
 
 Commands are rotor speed fractions u = Omega / Omega_max, since thrust is
 k_f Omega^2 and the plant (like PX4's Gazebo motor model) maps a command
@@ -25,7 +29,7 @@ from autopilot.core.vehicle import Vehicle
 # Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
 @dataclass(slots=True)
 class Allocation:
-    motor_cmd: tuple[float, float, float, float]  # normalised [0, 1], PX4 quad-X order
+    motor_cmd: tuple[float, float, float, float]  # normalised [0, 1], canonical rotor order
     thrust_n: float  # collective delivered
     torque_nm: Vec3  # torque delivered, body FRD
     saturated: bool  # something was cut to fit
@@ -43,25 +47,22 @@ def _span(a1: float, a2: float, a3: float, a4: float, b1: float, b2: float, b3: 
 
 
 class Allocator:
-    """PX4's quad-X layout, written out: allocate runs every control step.
+    """The layout's split written out: allocate runs every control step.
 
-    Rotors 1..4 at (x, y) = (a, a), (-a, -a), (a, -a), (-a, a), a = L / sqrt(2),
-    yaw signs +1, +1, -1, -1 (vehicle.rotor_positions_m / rotor_yaw_signs; any
-    other layout is refused). The symmetry halves the per-rotor arithmetic:
-    rotor 2's roll/pitch share is minus rotor 1's, rotor 4's minus rotor 3's.
+    Canonical rotors 1, 2 (the CCW pair) at +-p and 3, 4 (the CW pair) at +-q
+    (vehicle.layout): rotor 2's roll/pitch share is minus rotor 1's, rotor 4's
+    minus rotor 3's, and yaw adds +ys to the first pair and -ys to the second.
+    The symmetry halves the per-rotor arithmetic.
     """
 
-    __slots__ = ("_a", "_km", "_tmax", "_k4a", "_lo0", "_hi0")
+    __slots__ = ("_r1x", "_r1y", "_r3x", "_r3y", "_px", "_py", "_qx", "_qy", "_km", "_tmax", "_lo0", "_hi0")
 
     def __init__(self, vehicle: Vehicle) -> None:
-        a = vehicle.arm_length_m / math.sqrt(2.0)
-        expected = ((a, a, 0.0), (-a, -a, 0.0), (a, -a, 0.0), (-a, a, 0.0))
-        if vehicle.rotor_positions_m() != expected or vehicle.rotor_yaw_signs() != (1.0, 1.0, -1.0, -1.0):
-            raise ValueError("the allocator is written for PX4's quad-X rotor layout")
-        self._a = a
+        lay = vehicle.layout
+        (self._r1x, self._r1y), (self._r3x, self._r3y) = lay.r1_coef, lay.r3_coef
+        (self._px, self._py), (self._qx, self._qy) = lay.p_m, lay.q_m
         self._km = vehicle.torque_coef_m
         self._tmax = vehicle.rotor_thrust_max_n
-        self._k4a = 1.0 / (4.0 * a)
         self._lo0 = (0.0, 0.0, 0.0, 0.0)
         self._hi0 = (self._tmax,) * 4
 
@@ -92,8 +93,8 @@ class Allocator:
         l1, l2, l3, l4 = lo
         h1, h2, h3, h4 = hi
         # Roll/pitch share of each rotor, from tau_x = sum(-y_i T_i), tau_y = sum(x_i T_i).
-        r1 = (ty - tx) * self._k4a
-        r3 = (ty + tx) * self._k4a
+        r1 = self._r1x * tx + self._r1y * ty
+        r3 = self._r3x * tx + self._r3y * ty
         r2, r4 = -r1, -r3
         saturated = False
         c_lo, c_hi = _span(l1 - r1, l2 - r2, l3 - r3, l4 - r4, h1 - r1, h2 - r2, h3 - r3, h4 - r4)
@@ -178,13 +179,16 @@ class Allocator:
         t4 = 0.0 if t4 < 0.0 else (tmax if t4 > tmax else t4)
         inv = 1.0 / tmax
         sq = math.sqrt
-        a = self._a
-        delivered = (a * ((t2 + t3) - (t1 + t4)), a * ((t1 + t3) - (t2 + t4)), km * ((t1 + t2) - (t3 + t4)))
+        d12, d34 = t1 - t2, t3 - t4
+        delivered = (-(self._py * d12 + self._qy * d34), self._px * d12 + self._qx * d34,
+                     km * ((t1 + t2) - (t3 + t4)))
         return Allocation((sq(t1 * inv), sq(t2 * inv), sq(t3 * inv), sq(t4 * inv)), t1 + t2 + t3 + t4,
                           delivered, saturated)
 
     def torque_of(self, thrusts: tuple[float, float, float, float]) -> Vec3:
-        """Body torque (N m) of four rotor thrusts (N): arm moments about x and y, drag torques about z."""
+        """Body torque (N m) of four rotor thrusts (N, canonical order): arm moments about x and y, drag
+        torques about z."""
         t1, t2, t3, t4 = thrusts
-        a = self._a
-        return (a * ((t2 + t3) - (t1 + t4)), a * ((t1 + t3) - (t2 + t4)), self._km * ((t1 + t2) - (t3 + t4)))
+        d12, d34 = t1 - t2, t3 - t4
+        return (-(self._py * d12 + self._qy * d34), self._px * d12 + self._qx * d34,
+                self._km * ((t1 + t2) - (t3 + t4)))

@@ -5,6 +5,10 @@ eq 8 + law eqs 9-11, or the PID baseline) -> allocator -> delivered torque
 back to the controller. Pure: no I/O, no clocks; dt comes from the caller
 (the daemon measures it from HIL_SENSOR.time_usec, the offline loop from
 simulated time), so the same object flies offline and over MAVLink.
+
+Per-rotor values (motor commands out, ESC rotor speeds in) are by output
+index at this object's edge and in the layout's canonical order inside
+(autopilot/core/rotor_layout.py): for PX4's quad-X the two are the same.
 """
 
 from __future__ import annotations
@@ -57,7 +61,7 @@ class ImuInput:
     gyro_rad_s: Vec3
     accel_m_s2: Vec3
     baro_alt_m: float | None = None
-    # Rotor speeds as the ESCs report them (ESC_STATUS rpm, PX4 quad-X order), None without ESC telemetry.
+    # Rotor speeds as the ESCs report them (ESC_STATUS rpm, by output index), None without ESC telemetry.
     rotor_speed_rad_s: tuple[float, float, float, float] | None = None
 
 
@@ -70,9 +74,9 @@ class AttitudeLoopGains:
 # Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
 @dataclass(slots=True)
 class CoreOutput:
-    motor_cmd: tuple[float, float, float, float]
+    motor_cmd: tuple[float, float, float, float]  # by output index
     torque_cmd_nm: Vec3
-    allocation: Allocation
+    allocation: Allocation  # its motor_cmd in canonical order
     q_est: Quat  # the estimator's attitude, z and vz (NED, m, m/s) after this sample
     z_m: float
     vz_m_s: float
@@ -106,6 +110,8 @@ class FlightCore:
         self._lag_est: LagEstimator | None = None
         self._lag_dt_s = -1.0
         self.allocator = Allocator(self.vehicle)
+        self._layout = self.vehicle.layout
+        self._reorder = not self._layout.identity  # PX4's quad-X: outputs are canonical already
         self._rate_input = RateInput(QUAT_IDENTITY, ZERO3, QUAT_IDENTITY, ZERO3, ZERO3)
         self._yaw_nm = 0.0
         self.motors = MotorModel(self.motor_config, self.vehicle.rotor_thrust_max_n)
@@ -161,8 +167,8 @@ class FlightCore:
             self.gyro_filters.reset(self.estimator.last_gyro_rad_s)
 
     def reset_motors(self, speed_frac: tuple[float, float, float, float]) -> None:
-        """Tell the motor model where the rotors are (stopped on the ground, spinning in the air)."""
-        self.motors.reset(speed_frac)
+        """Tell the motor model where the rotors are (stopped on the ground, spinning in the air), by output index."""
+        self.motors.reset(self._layout.to_canonical(speed_frac) if self._reorder else speed_frac)
 
     def reanchor(self, reset_controller: bool = False) -> None:
         """q_d to the estimated attitude (mode entry, arming, failsafe); on arming also
@@ -213,6 +219,8 @@ class FlightCore:
         filters = self.gyro_filters
         rotors = imu.rotor_speed_rad_s
         if rotors is not None:
+            if self._reorder:
+                rotors = self._layout.to_canonical(rotors)
             self._rotor_report(rotors, dt_s)
         g_f = filters.gyro(g, dt_s, est.gyro_bias_rad_s)  # the rate loop's gyro without the estimated bias
         lag_est = self._lag_est
@@ -269,5 +277,7 @@ class FlightCore:
                 u1, u2, u3, u4 = cmd
                 lag_est.push_torque(self.allocator.torque_of((t * u1 * u1, t * u2 * u2, t * u3 * u3, t * u4 * u4)))
         self.controller.push_delivered(alloc.torque_nm, acting)
+        if self._reorder:
+            cmd = self._layout.to_output(cmd)
         return CoreOutput(cmd, torque, alloc, q, z_m, vz_m_s, ref.q_d, ref.rate_d_rad_s,
                           self.controller.zeta_hat_nm, True)

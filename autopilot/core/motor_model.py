@@ -58,11 +58,12 @@ class MotorModelConfig:
 
 
 class MotorModel:
+    """Rotors 1..4 in the layout's canonical order: 1 and 2 counter-clockwise, 3 and 4 clockwise
+    (autopilot/core/rotor_layout.py; the flight core maps output indices to it)."""
+
     __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n",
                  "_static_bounds", "_deadbeat", "_react_k", "_yaw_k", "_yaw_tau_min_s", "_limited", "_up",
                  "_down", "_drag", "_history")
-
-    """Rotors 1..4 in PX4's quad-X order and spin directions (the allocator's layout, which it checks)."""
 
     def __init__(self, cfg: MotorModelConfig, thrust_max_n: float) -> None:
         self.cfg = cfg
@@ -288,7 +289,7 @@ class MotorModel:
             thrusts = (k3 * (m1 * (m1 + n1) + n1 * n1), k3 * (m2 * (m2 + n2) + n2 * n2),
                        k3 * (m3 * (m3 + n3) + n3 * n3), k3 * (m4 * (m4 + n4) + n4 * n4))
             # The motor torque that spins a rotor up reacts on the body, along its drag
-            # torque's sign (+ for rotors 1 and 2, - for 3 and 4 in quad-X): J_r dOmega/dt,
+            # torque's sign (+ for the CCW rotors 1 and 2, - for 3 and 4): J_r dOmega/dt,
             # the plant's largest yaw transient.
             react = self._react_k * (((n1 - m1) + (n2 - m2)) - ((n3 - m3) + (n4 - m4)))
         if self._queue:

@@ -7,17 +7,21 @@ other value is a stated, plausible choice documented in config/vehicle.yaml.
 Fields, units and bounds are in ``autopilot.params.defs`` (VEHICLE_FIELDS);
 ``autopilot.params.vehicle_file`` loads a file into this dataclass.
 
-Rotor layout is PX4's quad-X order (1 front-right, 2 rear-left,
-3 front-left, 4 rear-right), rotors 1-2 counter-clockwise seen from above
-and 3-4 clockwise, as in PX4's ``quad_x`` geometry.
+Rotors are numbered by output index (HIL_ACTUATOR_CONTROLS 0..3). Their layout
+is the file's ``rotors`` list (position and spin per output, as PX4's
+``CA_ROTORn_*``); without one it is PX4's quad-X order (1 front-right,
+2 rear-left, 3 front-left, 4 rear-right), rotors 1-2 counter-clockwise seen
+from above and 3-4 clockwise, as in PX4's ``quad_x`` geometry
+(autopilot/core/rotor_layout.py).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from functools import cached_property
 
 from autopilot.core.frames import Vec3
+from autopilot.core.rotor_layout import QUAD_X_YAW_SIGNS, RotorLayout, layout_of, quad_x_positions
 
 
 @dataclass(frozen=True)
@@ -88,6 +92,19 @@ class EscTelemetrySpec:
 
 
 @dataclass(frozen=True)
+class RotorSpec:
+    """One output's rotor: PX4's CA_ROTORn_PX/PY/PZ and the sign of CA_ROTORn_KM (positive: CCW)."""
+
+    position_m: Vec3  # body FRD from the centre of mass
+    direction: str  # "ccw" or "cw", seen from above
+
+    @property
+    def yaw_sign(self) -> float:
+        """+1 for a CCW rotor (its drag torque yaws the body +z, FRD), -1 for CW."""
+        return 1.0 if self.direction == "ccw" else -1.0
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """Rigid-body and rotor parameters of an X quadrotor."""
 
@@ -108,8 +125,10 @@ class Vehicle:
     battery: BatterySpec
     imu: ImuSpec
     esc_telemetry: EscTelemetrySpec
+    rotors: tuple[RotorSpec, ...] = ()  # per output index; () is PX4's quad-X of arm_length_m
 
     def __post_init__(self) -> None:
+        self.layout  # noqa: B018 -- validates the layout now, naming what is wrong, not at the first allocation
         if self.rotor_thrust_max_n * 4 <= self.mass_kg * self.gravity_m_s2:
             raise ValueError(f"rotor limits: 4 x {self.rotor_thrust_max_n:.2f} N cannot lift {self.mass_kg} kg")
         # The motor limits the lag's acceleration against the rotor's inertia, and the pack's current is the
@@ -127,18 +146,22 @@ class Vehicle:
     def hover_thrust_n(self) -> float:
         return self.mass_kg * self.gravity_m_s2
 
-    def rotor_positions_m(self) -> tuple[Vec3, Vec3, Vec3, Vec3]:
-        """Body FRD positions of rotors 1..4 (PX4 quad-X order)."""
-        a = self.arm_length_m / math.sqrt(2.0)
-        return ((a, a, 0.0), (-a, -a, 0.0), (a, -a, 0.0), (-a, a, 0.0))
+    def rotor_positions_m(self) -> tuple[Vec3, ...]:
+        """Body FRD positions of the rotors, by output index."""
+        if not self.rotors:
+            return quad_x_positions(self.arm_length_m)
+        return tuple(r.position_m for r in self.rotors)
 
-    @staticmethod
-    def rotor_yaw_signs() -> tuple[float, float, float, float]:
-        """+1 for a CCW rotor (its drag torque yaws the body +z, FRD), -1 for CW."""
-        return (1.0, 1.0, -1.0, -1.0)
+    def rotor_yaw_signs(self) -> tuple[float, ...]:
+        """+1 for a CCW rotor (its drag torque yaws the body +z, FRD), -1 for CW, by output index."""
+        if not self.rotors:
+            return QUAD_X_YAW_SIGNS
+        return tuple(r.yaw_sign for r in self.rotors)
+
+    @cached_property
+    def layout(self) -> RotorLayout:
+        return layout_of(self.rotor_positions_m(), self.rotor_yaw_signs())
 
     def torque_bounds_nm(self) -> Vec3:
         """Largest torque each axis can get with the other two at zero (rotor limits)."""
-        a = self.arm_length_m / math.sqrt(2.0)
-        t = self.rotor_thrust_max_n
-        return (2.0 * a * t, 2.0 * a * t, 2.0 * self.torque_coef_m * t)
+        return self.layout.torque_bounds_nm(self.rotor_thrust_max_n, self.torque_coef_m)

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 
-from autopilot.config.schema import FieldSpec
+from autopilot.config.schema import REQUIRED, FieldSpec
 from autopilot.core.flip import DOUBLE_FLIP
 from autopilot.params.types import ParamDef
 
@@ -268,6 +268,10 @@ ESC_TELEMETRY_FIELDS: dict[str, FieldSpec] = {
     "delay_s": FieldSpec(0.0, 0.0, 1.0, "s", "age of a report when it is sent"),
     "motor_poles": FieldSpec(0, 0, 64, "poles", "quantise as DShot's eRPM period (even; 14 typical); 0: exact"),
 }
+ROTOR_FIELDS: dict[str, FieldSpec] = {
+    "position_m": FieldSpec(REQUIRED, -5.0, 5.0, "m", "body FRD position from the CoM (CA_ROTORn_PX/PY/PZ)"),
+    "direction": FieldSpec(REQUIRED, doc="spin seen from above (CA_ROTORn_KM > 0: ccw)", choices=("ccw", "cw")),
+}
 VEHICLE_FIELDS: dict[str, FieldSpec] = {
     "mass_kg": FieldSpec(1.033, 0.05, 50.0, "kg", "total mass (paper sec 4)"),
     "inertia_kg_m2": FieldSpec((0.00653, 0.00653, 0.010), 1e-6, 10.0, "kg m^2", "diagonal inertia Jxx, Jyy, Jzz"),
@@ -286,4 +290,6 @@ VEHICLE_FIELDS: dict[str, FieldSpec] = {
     "battery": FieldSpec(doc="the pack", fields=BATTERY_FIELDS),
     "imu": FieldSpec(doc="the IMU chip: vibration, filter, sampling, range", fields=IMU_FIELDS),
     "esc_telemetry": FieldSpec(doc="rotor RPM reports (bidirectional DShot)", fields=ESC_TELEMETRY_FIELDS),
+    "rotors": FieldSpec((), doc="per output index: position and spin; none: PX4's quad-X of arm_length_m",
+                        fields=ROTOR_FIELDS),
 }

@@ -77,6 +77,8 @@ class SweepResult:
 
 
 def _as_mapping(obj: Any) -> Any:
+    if isinstance(obj, tuple):  # a list of sections (the vehicle's rotors)
+        return tuple(_as_mapping(o) for o in obj)
     return {f.name: _as_mapping(getattr(obj, f.name)) for f in dataclasses.fields(obj)} \
         if dataclasses.is_dataclass(obj) else obj
 
