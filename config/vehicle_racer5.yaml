@@ -57,7 +57,7 @@ imu:
   imbalance_spread: 0.3
   blades: 3                    # tri-blade 5" props
   blade_pass_ratio: 0.5
-  lpf_hz: 536.0                # ICM-42688-P (config/vehicle.yaml)
+  lpf_hz: 258.0                # ICM-42688-P anti-alias filter as Betaflight sets it (its 42688 driver: 258 Hz)
   internal_rate_hz: 8000.0
   gyro_range_rad_s: 34.9
   accel_range_m_s2: 156.9

@@ -117,7 +117,7 @@ class HilActuatorControls:
     sysid: int
     compid: int
     time_usec: int
-    controls: tuple[float, ...]  # 16 normalised outputs; 0..3 = motors in PX4 quad-X order
+    controls: tuple[float, ...]  # 16 normalised outputs; 0..3 = motors by output index
     mode: int  # MAV_MODE_FLAG bits; 128 = SAFETY_ARMED
     flags: int  # bit 0 = lockstep
 

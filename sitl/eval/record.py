@@ -27,7 +27,7 @@ Columns:
     whx,why,whz               ESO rate estimate w^ (rad/s)
     tcx,tcy,tcz               torque commanded by the law (N m)
     tdx,tdy,tdz               torque delivered by the allocator (N m)
-    m1..m4                    motor commands the core sent [0, 1], PX4 quad-X order (the truth
+    m1..m4                    motor commands the core sent [0, 1], by output index (the truth
                               log's m1..m4 are those the plant applied, after link and delay)
     x,y,z                     TRUE position NED (m)
     vx,vy,vz                  TRUE velocity NED (m/s)

@@ -13,7 +13,7 @@ s_i k_m T_i e3, H_r = -J_r sum(s_i Omega_i) e3 the rotors' angular momentum
 Translation: v_dot = g e3 + R(q) (0, 0, -sum T_i) / m - c |v| v / m.
 
 Frames and units follow autopilot/core/frames.py: NED world, FRD body, Hamilton
-scalar-first q rotating body -> world, SI units. Rotors in PX4 quad-X order.
+scalar-first q rotating body -> world, SI units. Rotors by output index.
 
 Integration: fixed-step RK4 over ``substeps`` sub-steps with the command and
 external torque held (ZOH). The rotor lag dOmega/dt = (Omega_cmd - Omega)/tau_m
@@ -96,7 +96,7 @@ def step(vehicle: Vehicle | PlantModel, state: PlantState, motor_cmd: tuple[floa
          ext_torque_nm: Vec3, dt_s: float, substeps: int = 4) -> PlantState:
     """Advance ``state`` by ``dt_s`` with motor commands and external torque held.
 
-    ``motor_cmd``: four normalised commands in PX4 quad-X order; clipped to
+    ``motor_cmd``: four normalised commands by output index; clipped to
     [0, 1], non-finite -> 0. ``ext_torque_nm``: xi(t) in body FRD, N m
     (non-finite components -> 0). Raises ValueError for dt_s <= 0 or substeps < 1.
     """

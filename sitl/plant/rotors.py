@@ -1,4 +1,4 @@
-"""The rotors: command clipping, motor lag, thrust and torques of four rotors in PX4 quad-X order.
+"""The rotors: command clipping, motor lag, thrust and torques of four rotors by output index.
 
 Owns the rotor side of paper eq 6: rotor speed follows the command through a
 first-order lag dOmega/dt = (Omega_cmd - Omega)/tau_m, thrust T_i = k_f
@@ -20,7 +20,7 @@ from sitl.plant.state import PlantModel, model_for
 
 _INF = math.inf
 
-Motors = tuple[float, float, float, float]  # normalised commands [0, 1], PX4 quad-X order
+Motors = tuple[float, float, float, float]  # normalised commands [0, 1], by output index
 MOTORS_OFF: Motors = (0.0, 0.0, 0.0, 0.0)
 
 

@@ -41,7 +41,7 @@ class PlantState:
     vel_ned_m_s: Vec3
     q: Quat  # body -> NED
     rate_rad_s: Vec3  # body FRD
-    rotor_speed_rad_s: Vec4  # PX4 quad-X order, >= 0
+    rotor_speed_rad_s: Vec4  # by output index, >= 0
     on_ground: bool
     # Mean acceleration the ground reaction imposed over the last step (NED, m/s^2): a
     # touchdown stops the vehicle within a step, and an accelerometer feels that jolt;

@@ -7,7 +7,7 @@ Columns (SI units, frames as autopilot/core/frames.py):
     wx wy wz          body rate, FRD, rad/s
     x y z             position, NED, m (z = 0 on the ground, negative above it)
     vx vy vz          velocity, NED, m/s
-    m1 m2 m3 m4       motor commands applied over [t, t + dt), [0, 1], PX4 quad-X order
+    m1 m2 m3 m4       motor commands applied over [t, t + dt), [0, 1], by output index
     armed             1 if the controller's last command was armed, else 0
     on_ground         1 while resting on the ground plane
     zx zy zz          total disturbance zeta = -w x Jw + G_a + xi over the step (paper eq 6), N m
@@ -15,7 +15,7 @@ Columns (SI units, frames as autopilot/core/frames.py):
 and, when the plant sends ESC telemetry (``rotor_speeds``; the columns the
 ESC_STATUS reports are checked against), four more:
 
-    o1 o2 o3 o4       true rotor speeds Omega at t, rad/s, PX4 quad-X order
+    o1 o2 o3 o4       true rotor speeds Omega at t, rad/s, by output index
 
 Numbers are written with ``repr`` (shortest round-trip form), so a run is
 byte-identical for a seed. Rows are buffered in memory and written whole:

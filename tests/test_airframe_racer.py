@@ -1,0 +1,54 @@
+"""Issue 14 item 2 end to end: the 5" racer's file (wide X, Betaflight's motor order, 3-blade props, ESC
+telemetry) given to both the SITL and the daemon, which take off, flip with the flip's defaults and land.
+Real processes in lockstep; judged by the SITL's truth log, whose motor columns are by output index."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_gcs_cli import Vehicle, fields
+
+import harness
+
+RACER = harness.REPO / "config" / "vehicle_racer5.yaml"
+T, WY, Z, ON_GROUND = 0, 6, 10, 19  # truth columns t, wy, z (NED), on_ground (sitl/server/truth_log.py)
+
+
+def truth(tmp: Path) -> np.ndarray:
+    return np.loadtxt(tmp / "sitl_truth.csv", delimiter=",", skiprows=1)
+
+
+def test_the_racer_takes_off_flips_twice_and_lands_on_its_own_file(tmp_path: Path) -> None:
+    sitl, sim_port = harness.start_sitl(tmp_path, seed=1, extra=["--vehicle", str(RACER)])
+    procs = [sitl]
+    try:
+        gcs_port = harness.free_udp_port()
+        procs.append(harness.start_daemon(tmp_path, sim_port, gcs_port, harness.free_udp_port(),
+                                          ["--vehicle", str(RACER)]))
+        sitl.wait_log("peer")
+        v = Vehicle(gcs_port, tmp_path)
+        assert v.gcs("arm").returncode == 0
+        r = v.gcs("takeoff", "4")
+        assert r.returncode == 0, r.stderr
+        hover = truth(tmp_path)
+        r = v.gcs("flip", "--axis", "pitch", "--turns", "2")  # the onboard flip, then AUTO.LAND
+        assert r.returncode == 0, r.stderr
+        assert "FLIP: complete" in r.stderr, r.stderr
+        flown = truth(tmp_path)
+        f = fields(v.gcs("status").stdout)
+        assert (f["armed"], f["landed"]) == ("no", "ON_GROUND")
+    finally:
+        for p in reversed(procs):
+            p.stop()
+    # Hovering at 4 m by the truth before the flip (NED z is down).
+    assert -hover[-1, Z] == pytest.approx(4.0, abs=0.3)
+    after = flown[len(hover):]
+    dt = float(after[1, T] - after[0, T])
+    assert math.degrees(float(np.sum(after[:, WY])) * dt) == pytest.approx(720.0, abs=10.0)
+    turning = np.flatnonzero(np.abs(after[:, WY]) > 1.0)
+    rotation = after[turning[0]:turning[-1] + int(1.0 / dt)]  # the rotation and the second after it
+    assert float(np.min(-rotation[:, Z])) > 1.0  # never near the ground
+    assert flown[-1, ON_GROUND] == 1.0
