@@ -58,7 +58,9 @@ def f32(x: float) -> float:
 
 
 def test_the_streamed_flip_scales_its_thrust_by_the_vehicles_own_mpc_thr_hover(tmp_path: Path) -> None:
+    """... and flies the vehicle's own flip size, FLIP_W_MAX and FLIP_RAMP_T, as the onboard flip does."""
     hover = 0.36  # not the default 0.33: the flow must have read it from the vehicle
+    rate, ramp = 20.0, 0.25  # not the paper's 26 rad/s and 0.2 s
     sitl, sim_port = harness.start_sitl(tmp_path, seed=1, speed=1.0)  # the stream is paced by the wall clock
     procs = [sitl]
     try:
@@ -67,14 +69,18 @@ def test_the_streamed_flip_scales_its_thrust_by_the_vehicles_own_mpc_thr_hover(t
         sitl.wait_log("peer")
         v = Vehicle(gcs_port, tmp_path)
         assert v.gcs("param", "set", "MPC_THR_HOVER", str(hover)).returncode == 0
+        assert v.gcs("param", "set", "FLIP_W_MAX", str(rate)).returncode == 0
+        assert v.gcs("param", "set", "FLIP_RAMP_T", str(ramp)).returncode == 0
         r = v.gcs("flip", "--axis", "roll", "--turns", "1", "--stream")
     finally:
         for p in reversed(procs):
             p.stop()
     assert r.stdout.startswith("flip path: streamed from the ground"), (r.stdout, r.stderr)
-    assert f"hover thrust MPC_THR_HOVER {hover:g}" in r.stdout
-    thrusts = [m.thrust for m in harness.read_tlog(tmp_path / "daemon_logs" / "gcs.tlog")
+    assert f"hover thrust MPC_THR_HOVER {hover:g}, rate {rate:g} rad/s, ramps {ramp:g} s" in r.stdout
+    targets = [m for m in harness.read_tlog(tmp_path / "daemon_logs" / "gcs.tlog")
                if m.get_type() == "SET_ATTITUDE_TARGET"]
+    assert max(m.body_roll_rate for m in targets) == pytest.approx(rate, rel=1e-6)
+    thrusts = [m.thrust for m in targets]
     assert thrusts, "no setpoints streamed"
     assert thrusts[0] == f32(hover)  # the level pre-stream, before the rotation: exactly the hover thrust
     assert max(thrusts) == pytest.approx(DOUBLE_FLIP.thrust_elevation * hover, rel=1e-6)

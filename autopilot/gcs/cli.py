@@ -95,9 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
                       default=5.0, help="altitude above home to flip at, m (default 5)")
     flip.add_argument("--rate-max", dest="rate_max_rad_s", metavar="W",
                       type=number(0.0, 60.0, "rate max (rad/s)", lo_open=True), default=0.0,
-                      help="peak rate, rad/s (default: the vehicle's FLIP_W_MAX; 26 streamed)")
+                      help="peak rate, rad/s (default: the vehicle's FLIP_W_MAX)")
     flip.add_argument("--ramp", dest="ramp_s", metavar="T", type=number(0.0, 2.0, "ramp (s)", lo_open=True),
-                      default=0.0, help="rate ramp time, s (default: the vehicle's FLIP_RAMP_T; 0.2 streamed)")
+                      default=0.0, help="rate ramp time, s (default: the vehicle's FLIP_RAMP_T)")
     flip.add_argument("--stream", action="store_true", help="stream eq 14 w_d(t) from the ground (OFFBOARD)")
     watch = add("watch", "print telemetry until Ctrl-C or --duration")
     watch.add_argument("--duration", dest="duration_s", type=number(0.0, 1e6, "duration (s)", lo_open=True))

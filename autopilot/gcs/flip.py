@@ -228,8 +228,8 @@ async def _fly_onboard(v: Vehicle, req: FlipRequest, spec: FlipSpec, plan: FlipP
 async def fly_flip(v: Vehicle, req: FlipRequest, plan: FlipPlan | None = None) -> FlipResult:
     """The whole flow by ``plan`` (``plan_flip``'s, made now if not given); returns once landed and disarmed.
     A failure in the air asks the vehicle to land."""
-    spec = req.spec()
     plan = plan or await plan_flip(v, req)
+    spec = plan.spec
     if plan.path is not FlipPath.STREAMED:
         return await _fly_onboard(v, req, spec, plan)
     hover = plan.hover_thrust
