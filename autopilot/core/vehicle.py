@@ -106,7 +106,7 @@ class RotorSpec:
 
 @dataclass(frozen=True)
 class Vehicle:
-    """Rigid-body and rotor parameters of an X quadrotor."""
+    """Rigid-body and rotor parameters of a quadrotor."""
 
     mass_kg: float
     inertia_kg_m2: tuple[float, float, float]

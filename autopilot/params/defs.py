@@ -276,7 +276,7 @@ VEHICLE_FIELDS: dict[str, FieldSpec] = {
     "mass_kg": FieldSpec(1.033, 0.05, 50.0, "kg", "total mass (paper sec 4)"),
     "inertia_kg_m2": FieldSpec((0.00653, 0.00653, 0.010), 1e-6, 10.0, "kg m^2", "diagonal inertia Jxx, Jyy, Jzz"),
     "gravity_m_s2": FieldSpec(9.81, 0.0, 30.0, "m/s^2", "gravity (paper sec 4)"),
-    "arm_length_m": FieldSpec(0.225, 0.02, 2.0, "m", "centre to rotor distance"),
+    "arm_length_m": FieldSpec(0.225, 0.02, 2.0, "m", "centre to rotor distance of the quad-X without a rotors list"),
     "thrust_coef_n_s2": FieldSpec(8.0e-6, 1e-9, 1e-2, "N/(rad/s)^2", "rotor thrust = k_f * Omega^2"),
     "torque_coef_m": FieldSpec(0.016, 0.0, 0.2, "m", "rotor drag torque / thrust ratio"),
     "rotor_speed_max_rad_s": FieldSpec(1000.0, 10.0, 1e5, "rad/s", "rotor speed at command 1"),
