@@ -59,6 +59,24 @@ def test_a_stall_holds_back_samples_for_its_length_of_simulated_time() -> None:
     assert stalled == list(range(500, 550))
 
 
+def test_a_stall_after_arming_waits_for_the_arming_time_then_holds_back_samples_from_it() -> None:
+    """--stall-after-arming: the flight from arming on is the same whenever the ground station arms, so a stall
+    counted from arming falls in the same phase of it every run."""
+    imp = Impairment(stall_at_s=1.0, stall_ms=100.0, stall_from_arming=True)
+    assert imp.active and not any(imp.stalled(k * STEP_S) for k in range(5000))  # not anchored: never
+    armed = imp.anchored(2.5)
+    assert [k for k in range(5000) if armed.stalled(k * STEP_S)] == list(range(1750, 1800))
+    assert armed.anchored(4.0) == armed  # anchored once
+
+
+@pytest.mark.parametrize("flags", [["--stall-after-arming"], ["--stall-after-arming", "--stall-at", "1",
+                                                               "--no-lockstep"]])
+def test_a_stall_after_arming_without_stall_at_or_on_the_wall_clock_is_refused_with_exit_2(flags: list[str]) -> None:
+    r = subprocess.run([sys.executable, "-m", "sitl", "serve", *flags], cwd=harness.REPO, env=harness.env(),
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2 and "--stall-after-arming needs --stall-at" in r.stderr, r.stderr
+
+
 @pytest.mark.parametrize("flag", ["--dup", "--reorder"])
 def test_duplication_and_reordering_without_no_lockstep_are_refused_with_exit_2(flag: str) -> None:
     r = subprocess.run([sys.executable, "-m", "sitl", "serve", flag, "0.1"], cwd=harness.REPO, env=harness.env(),

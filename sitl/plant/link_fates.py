@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import random
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 
 @dataclass(frozen=True)
@@ -33,6 +33,9 @@ class Impairment:
     reorder: float = 0.0
     stall_at_s: float | None = None
     stall_ms: float = 100.0
+    # --stall-after-arming: stall_at_s counts from the first armed command (lockstep), so a stall can be aimed
+    # at a phase of a flight whose arming time depends on the ground station's pace; see ``anchored``.
+    stall_from_arming: bool = False
     seed: int = 0
 
     @property
@@ -54,9 +57,17 @@ class Impairment:
             return f"--stall-at must be >= 0 s, got {self.stall_at_s!r}"
         return ""
 
+    def anchored(self, armed_at_s: float) -> Impairment:
+        """This impairment with an arming-relative stall placed in simulated time, armed at ``armed_at_s``."""
+        if not self.stall_from_arming or self.stall_at_s is None:
+            return self
+        return replace(self, stall_at_s=armed_at_s + self.stall_at_s, stall_from_arming=False)
+
     def stalled(self, sim_t_s: float) -> bool:
-        """True while the IMU stall holds back the plant's samples."""
-        return self.stall_at_s is not None and self.stall_at_s <= sim_t_s < self.stall_at_s + self.stall_ms * 1e-3
+        """True while the IMU stall holds back the plant's samples (never before an arming-relative one is
+        ``anchored``)."""
+        return (self.stall_at_s is not None and not self.stall_from_arming
+                and self.stall_at_s <= sim_t_s < self.stall_at_s + self.stall_ms * 1e-3)
 
 
 @dataclass

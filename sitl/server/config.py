@@ -136,6 +136,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--stall-at", type=non_negative_float, default=None, metavar="T",
                    help="at simulated time T s the plant stops sending samples for --stall-ms (physics goes on)")
     g.add_argument("--stall-ms", type=non_negative_float, default=100.0, help="IMU stall length, ms (default 100)")
+    g.add_argument("--stall-after-arming", action="store_true",
+                   help="lockstep: --stall-at counts from the first armed command, not from the start")
     g.add_argument("--link-seed", type=seed, default=0, help="seed of the impairments' RNG (default 0)")
 
 
@@ -148,7 +150,8 @@ def probability(text: str) -> float:
 
 def from_args(args: argparse.Namespace) -> ServeConfig:
     imp = Impairment(loss=args.loss, delay_ms=args.delay_ms, jitter_ms=args.jitter_ms, dup=args.dup,
-                     reorder=args.reorder, stall_at_s=args.stall_at, stall_ms=args.stall_ms, seed=args.link_seed)
+                     reorder=args.reorder, stall_at_s=args.stall_at, stall_ms=args.stall_ms,
+                     stall_from_arming=args.stall_after_arming, seed=args.link_seed)
     return ServeConfig(port=args.port, scenario=args.scenario, vehicle=args.vehicle, seed=args.seed,
                        speed=args.speed, duration_s=args.duration, truth_log=args.truth_log,
                        rate_hz=args.rate, lockstep=args.lockstep, truth_hz=args.truth_hz, impairment=imp,
@@ -172,6 +175,8 @@ def check(cfg: ServeConfig) -> ServeConfig:
     problem = cfg.impairment.check()
     if problem:
         raise ConfigError(problem)
+    if cfg.impairment.stall_from_arming and (not cfg.lockstep or cfg.impairment.stall_at_s is None):
+        raise ConfigError("--stall-after-arming needs --stall-at, in lockstep (the wall clock stalls at its time)")
     if cfg.lockstep and (cfg.impairment.dup or cfg.impairment.reorder):
         raise ConfigError("--dup and --reorder need --no-lockstep: in lockstep the link is impaired in simulated "
                           "time, where only --loss, --delay-ms, --jitter-ms and --stall-at have a meaning")

@@ -13,7 +13,10 @@ With --loss, --delay-ms, --jitter-ms or --stall-at the link is impaired in
 simulated time (sitl/plant/link_fates.py SimTimeLink), created at the first armed
 answer so a flight is the same from arming on: a lost sample is not sent and
 the plant steps on with the command it holds, a lost answer is not applied,
-a late one acts from the next step on; a stall holds samples back.
+a late one acts from the next step on; a stall holds samples back while the
+plant integrates the command it holds, as a vehicle flies on when its IMU
+goes quiet (--stall-after-arming: --stall-at counts from that first armed
+answer, so a stall can be aimed at a phase of the flight).
 
 Owns the loop and what it holds between datagrams (the acting command); the
 socket, peer, heartbeat, counters and truth log are the server's
@@ -48,14 +51,16 @@ class _Lockstep:
     def __init__(self, server: LockstepHost) -> None:
         self.server = server
         self.held: tuple[Motors, bool] = (MOTORS_OFF, False)  # the command acting over the step
+        self.imp = server.cfg.impairment  # anchored at arming (an arming-relative stall gets its time then)
 
     def answered(self, motors: Motors, armed: bool) -> tuple[Motors, bool]:
         """The command acting over this step, given the answer to its sample."""
         srv = self.server
         link = srv.sim_link
         if link is None:
-            if armed and srv.cfg.impairment.active:
-                srv.sim_link = SimTimeLink(srv.cfg.impairment, srv.sim.dt_s)
+            if armed and self.imp.active:
+                self.imp = self.imp.anchored(srv.sim.t_s)
+                srv.sim_link = SimTimeLink(self.imp, srv.sim.dt_s)
             self.held = (motors, armed)
             return self.held
         link.answer((motors, armed))
@@ -66,7 +71,7 @@ class _Lockstep:
         """The next sample to send, stepping on over those the simulated-time link loses or the
         stall holds back (the plant holds its command); None when the run ends first."""
         srv = self.server
-        sim, imp = srv.sim, srv.cfg.impairment
+        sim, imp = srv.sim, self.imp
         while True:
             imu = sim.sample()
             link = srv.sim_link

@@ -33,8 +33,10 @@ command it holds, a lost answer is not applied, an answer that would have
 arrived after its step's end acts from the next step on (or never, if a
 newer one arrives by then). The fates start at the first armed answer, so a
 flight is the same from arming on whenever the ground station arms; a stall
-holds samples back at its simulated time. --dup and --reorder are wall-clock
-only.
+holds samples back at its simulated time while the plant flies on with the
+command it holds (--stall-after-arming: that time counted from arming, so it
+falls in the same phase of a flight every run). --dup and --reorder are
+wall-clock only.
 
 ``--stats-json`` writes the counters and, in lockstep, the round trip from
 each HIL_SENSOR sent to the HIL_ACTUATOR_CONTROLS that answers it
