@@ -7,9 +7,13 @@ import math
 
 import pytest
 
+from autopilot.core.estimator import Estimator
 from autopilot.core.flip import DOUBLE_FLIP
-from autopilot.core.flip_fit import RotationWatch, check_flip_fits, lowest_height_m
+from autopilot.core.flip_fit import COMPLETE_RAD, RotationWatch, check_flip_fits, gap_trust_s, lowest_height_m
 from autopilot.core.flip_runner import FlipRefused
+from autopilot.core.frames import QUAT_IDENTITY, q_angle_rad, q_error, q_from_euler
+from autopilot.core.reference import ReferenceGenerator
+from autopilot.params.build import estimator_gains
 from autopilot.params.vehicle_file import load_vehicle
 from sitl.paths import CONFIG
 
@@ -69,3 +73,54 @@ def test_the_rotation_watch_flags_30_deg_beyond_the_command_and_completes_within
         watch.update((0.0, step / 0.002, 0.0), 0.002)
     assert watch.over  # 31 deg over
     assert watch.text() == f"{math.copysign(abs(turns) * 360 + 31, turns):+.0f} of {turns * 360:+.0f} deg"
+
+
+# --- a gap in the IMU samples (the plant flies on with its last command) -----------------------------------------
+
+STEP_S = 0.002
+GAP_S = 0.040  # 20 samples missing: twice the longest control step (DT_MAX_SAMPLES 10 at 500 Hz)
+CLAMPED_S = 0.020
+
+
+def test_across_a_gap_the_watch_counts_the_trapezoid_of_the_rates_either_side():
+    """A held command's torque is constant: the rate ramps through the gap, here 26 -> 21.2 rad/s at -120 rad/s^2
+    over 40 ms, 0.944 rad; the trapezoid counts exactly that, the rate after the gap alone 0.848."""
+    watch = RotationWatch(DOUBLE_FLIP)
+    watch.update((0.0, 21.2, 0.0), GAP_S, (0.0, 26.0, 0.0))
+    assert watch.rotated_rad == pytest.approx(0.5 * (26.0 + 21.2) * GAP_S, abs=1e-12)
+
+
+def test_a_flip_flies_on_through_a_gap_its_count_is_good_for_to_10_deg():
+    """a T^2 / 4 <= 10 deg: on the shipped vehicles' pitch (389.8 rad/s^2) 42.3 ms, inside COM_IMU_LOSS_T's 50."""
+    t = gap_trust_s(PAPER_ACCEL[1])
+    assert t == pytest.approx(0.0423, abs=1e-4)
+    assert PAPER_ACCEL[1] * t * t / 4.0 == pytest.approx(COMPLETE_RAD)
+    assert gap_trust_s(68.0) > gap_trust_s(PAPER_ACCEL[1])  # less authority: the rate can stray less in a gap
+    assert gap_trust_s(0.0) == math.inf
+
+
+def test_across_a_gap_the_attitude_estimate_and_q_d_turn_through_all_the_sensor_time():
+    """TOP of the double flip, 26 rad/s on pitch, the vehicle turning as commanded through a 40 ms gap: the
+    estimate and the reference given the gap's sensor time both turn 26 x 0.3 s; clamped to a 20 ms step
+    they would both fall 0.52 rad (30 deg) behind the vehicle, and agree with each other, so nothing saw it."""
+    w = (0.0, 26.0, 0.0)
+    est = Estimator(estimator_gains(G))
+    est.reset_attitude(QUAT_IDENTITY)
+    ref = ReferenceGenerator()  # at rest: its first step turns at the mean of 0 and 26 rad/s, 0.026 rad
+    turned_s = 0.0
+    for _ in range(131):  # 0.262 s of samples, then the gap
+        est.update(w, (0.0, 0.0, 0.0), None, STEP_S)
+        ref.rate_step(w, (0.0, 0.0, 0.0), STEP_S)
+        turned_s += STEP_S
+    est.update(w, (0.0, 0.0, 0.0), None, CLAMPED_S, elapsed_s=GAP_S)
+    ref.rate_step(w, (0.0, 0.0, 0.0), GAP_S)
+    turned_s += GAP_S
+    truth = q_from_euler(0.0, 26.0 * turned_s, 0.0)
+    assert q_angle_rad(q_error(truth, est.q)) < 1e-9
+    assert q_angle_rad(q_error(q_from_euler(0.0, 26.0 * turned_s - 0.026, 0.0), ref.q_d)) < 1e-9
+    clamped = Estimator(estimator_gains(G))
+    clamped.reset_attitude(QUAT_IDENTITY)
+    for _ in range(131):
+        clamped.update(w, (0.0, 0.0, 0.0), None, STEP_S)
+    clamped.update(w, (0.0, 0.0, 0.0), None, CLAMPED_S)
+    assert q_angle_rad(q_error(truth, clamped.q)) == pytest.approx(26.0 * (GAP_S - CLAMPED_S), abs=1e-9)

@@ -229,12 +229,16 @@ class Commander:
         cfg = self.cfg
         last = self._last_sensor_t
         dt = cfg.dt_nominal_s
+        elapsed: float | None = None  # the sensor time since the last sample, when the step is clamped short of it
         if last is not None:
             gap = sensor_t_s - last
             if self._failsafes.check_imu_gap(self, gap):
                 # Sensor time has microsecond resolution: rounding keeps dt bit-stable
                 # from step to step, so gains that depend on dt are not recomputed.
-                dt = min(max(round(gap * 1e6) * 1e-6, cfg.dt_min_s), cfg.dt_max_s)
+                gap = round(gap * 1e6) * 1e-6
+                dt = min(max(gap, cfg.dt_min_s), cfg.dt_max_s)
+                if gap > dt:  # samples went missing: the vehicle flew on for all of it
+                    elapsed = gap
         self._last_sensor_t = sensor_t_s
         self._links.on_imu(wall_t_s)
         self._failsafes.imu_flowing(self)
@@ -250,9 +254,8 @@ class Commander:
             self._takeoff_from_param = False
             self._holds.takeoff_z_m = self._home_z - cfg.takeoff_alt_m
         sp = self._sp
-        self._setpoint(sp, dt, wall_t_s)
-        out = self.core.step(imu, sp, dt)
-        self._flips.advance(dt)
+        self._setpoint(sp, dt, elapsed, imu, wall_t_s)
+        out = self.core.step(imu, sp, dt, elapsed)
         self._update_landed(out, dt)
         self._mode_t_s += dt
         self.last_output = out
@@ -263,7 +266,7 @@ class Commander:
             return Sticks(throttle=0.0 if self.mode in (FlightMode.STABILIZED, FlightMode.ACRO) else 0.5)
         return self._sticks
 
-    def _setpoint(self, sp: Setpoint, dt: float, wall_t: float) -> None:
+    def _setpoint(self, sp: Setpoint, dt: float, elapsed: float | None, imu: ImuInput, wall_t: float) -> None:
         est = self.core.estimator
         if not self.armed:
             self.core.reanchor()
@@ -272,7 +275,7 @@ class Commander:
         sp.motors_on = True
         sp.airmode = not self.landed and not (self.mode == FlightMode.LAND and self.altitude_m < AIRMODE_OFF_ALT_M)
         if self._flips.active:
-            done = self._flips.setpoint(sp, est, dt)
+            done = self._flips.setpoint(sp, est, imu.gyro_rad_s, dt, elapsed)
             if done is not None:
                 self.enter_mode(FlightMode.LOITER)
                 self._holds.z_hold_m = done.z_hold_m

@@ -26,9 +26,9 @@ from autopilot.commander.types import ACCEPTED, CmdResult
 from autopilot.core.estimator import Estimator
 from autopilot.core.flight_core import Setpoint
 from autopilot.core.flip import FlipPhase, FlipSpec
-from autopilot.core.flip_fit import RotationWatch, check_flip_fits
+from autopilot.core.flip_fit import RotationWatch, check_flip_fits, gap_trust_s
 from autopilot.core.flip_runner import FlipRefused, FlipRunner, check_flip_start, ff_preview_s
-from autopilot.core.frames import norm, tilt_rad
+from autopilot.core.frames import Vec3, norm, tilt_rad
 from autopilot.identity.mav_enums import Result, Severity
 from autopilot.identity.px4_modes import FlightMode
 
@@ -80,6 +80,7 @@ class FlipSupervisor:
         self._wait_s = 0.0
         self._land_after = False
         self._land_at_s: float | None = None  # mode time at which to land after a completed flip
+        self._gap_trust_s = math.inf  # the running flip's longest gap in the samples it flies on through
 
     @property
     def active(self) -> bool:
@@ -141,6 +142,7 @@ class FlipSupervisor:
         self._settle_s = 0.0
         self._land_after = land_after
         self._watch = RotationWatch(spec)
+        self._gap_trust_s = gap_trust_s(cfg.flip_accel_max_rad_s2[spec.axis])
         self._emit(Severity.INFO, f"FLIP: start {spec.turns:+g} turn(s) axis {'rpy'[spec.axis]}")
 
     def _end(self, text: str, severity: Severity = Severity.INFO) -> None:
@@ -185,12 +187,26 @@ class FlipSupervisor:
                 return
             self._start(spec, land_after, est, cfg)
 
-    def setpoint(self, sp: Setpoint, est: Estimator, dt: float) -> FlipDone | None:
-        """Fill ``sp`` from the running flip (``active`` must be true), reporting each new phase;
-        a FlipDone once the vehicle has stayed level and still after the trajectory."""
+    def setpoint(self, sp: Setpoint, est: Estimator, gyro_rad_s: Vec3, dt: float,
+                 elapsed: float | None = None) -> FlipDone | None:
+        """Fill ``sp`` from the running flip (``active`` must be true) for this sample (gyro ``gyro_rad_s``, a
+        control step ``dt`` after the last one, or ``elapsed`` of sensor time when samples went missing),
+        reporting each new phase; a FlipDone once the vehicle has stayed level and still after the trajectory,
+        or at once when the flip is aborted (over-rotation, or a gap in the samples too long to trust)."""
         assert self._runner is not None and self._watch is not None
         watch = self._watch
-        watch.update(est.last_gyro_rad_s, dt)
+        if self._phase is not None:
+            # Not the flip's first sample: its clock and its rotation move on by the sensor time since the last
+            # one, which a gap makes longer than the control step. The vehicle flew on through the gap with
+            # the last command acting: counted with the step (20 ms at most), a 40 ms gap mid-TOP turned
+            # 753 deg for 720 and nothing saw it.
+            elapsed_s = dt if elapsed is None else elapsed
+            self._runner.advance(elapsed_s)
+            watch.update(gyro_rad_s, elapsed_s, est.last_gyro_rad_s)
+        if elapsed is not None and elapsed > self._gap_trust_s:  # the count may be off by more than 10 deg
+            done = FlipDone(self._runner.z_hold_m, False)
+            self._end(f"FLIP: aborted, IMU gap {elapsed * 1000:.0f} ms, {watch.text()}", Severity.WARNING)
+            return done
         if watch.over:  # turned 30 deg past the command: level recovery (LOITER), no land-after
             done = FlipDone(self._runner.z_hold_m, False)
             self._end(f"FLIP: aborted, over-rotation {watch.text()}", Severity.WARNING)
@@ -211,11 +227,6 @@ class FlipSupervisor:
         else:  # level again, but the rotation missed the command by more than 10 deg
             self._end(f"FLIP: ended level, rotation {watch.text()}", Severity.WARNING)
         return done
-
-    def advance(self, dt: float) -> None:
-        """After the core step: the running flip's clock moves on."""
-        if self._runner is not None:
-            self._runner.advance(dt)
 
     def land_later(self, done: FlipDone, mode_t_s: float) -> None:
         """After the commander entered LOITER for ``done``: land LAND_AFTER_FLIP_S later if asked."""

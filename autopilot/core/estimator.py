@@ -176,10 +176,12 @@ class Estimator:
             self._start_filter(mean)
 
     def update(self, gyro_rad_s: Vec3, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float,
-               motors_off: bool = False) -> None:
+               motors_off: bool = False, elapsed_s: float | None = None) -> None:
         """One sample in; the estimate is then ``q``, ``z_m``, ``vz_m_s``, ``accel_trusted``, ``tilt_aligned``
         (no snapshot object: one per step cost more than the vertical channel). ``motors_off``: the
-        vehicle is on the ground with its rotors stopped (disarmed), so the accelerometer sees gravity alone."""
+        vehicle is on the ground with its rotors stopped (disarmed), so the accelerometer sees gravity alone.
+        ``elapsed_s``: the sensor time since the last sample when it is longer than the step ``dt_s`` (a gap
+        the control step is clamped across): the attitude turns through all of it, see below."""
         g = self.gains
         if dt_s != self._filt_dt:
             self._set_filter(dt_s)
@@ -269,7 +271,11 @@ class Estimator:
                 self._agree_s = 0.0
                 self._err = None
                 self.tilt_aligned = False
-        q = self.q = q_integrate(self.q, (wx, wy, wz), dt_s)
+        # Over the whole sensor time since the last sample, not the clamped step: across a gap the vehicle went
+        # on turning (a 40 ms gap mid-flip integrated as 20 ms left the estimate 30 deg behind the vehicle,
+        # and the flip "complete, level" 33 deg tilted). The trapezoid of the rates either side is exact while
+        # the held command's torque is constant.
+        q = self.q = q_integrate(self.q, (wx, wy, wz), dt_s if elapsed_s is None else elapsed_s)
         # Vertical channel, NED: the z row of R(q) a (q_rotate's arithmetic, z only) plus gravity; the raw
         # accelerometer, which the integral averages.
         w, x, y, z = q

@@ -191,7 +191,11 @@ class FlightCore:
             if tau is not None and abs(tau - now) > RPM_FIT_CHANGE * now:
                 motors.set_config(dataclasses.replace(self.motor_config, tau_s=tau))
 
-    def step(self, imu: ImuInput, sp: Setpoint, dt_s: float) -> CoreOutput:
+    def step(self, imu: ImuInput, sp: Setpoint, dt_s: float, elapsed_s: float | None = None) -> CoreOutput:
+        """One control step of ``dt_s``. ``elapsed_s``, when given, is the sensor time since the last sample if
+        a gap made it longer than ``dt_s`` (the glue clamps the step): the attitude estimate and the reference
+        q_d advance over all of it, so both stay in vehicle time; the observer, the law and the motor model
+        step ``dt_s``, the longest step their discretisations are tuned for."""
         g, a = imu.gyro_rad_s, imu.accel_m_s2
         # A sum is finite only when every term is (see frames.is_finite3): one check for six values.
         # (Comparisons on the hot path are not chained: CPython 3.11 specialises only unchained ones.)
@@ -202,13 +206,14 @@ class FlightCore:
                               est.vz_m_s, self.reference.q_d, self.reference.rate_d_rad_s,
                               self.controller.zeta_hat_nm, False)
         est = self.estimator
-        est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on)
+        est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on, elapsed_s)
         ref = self.reference
+        ref_dt = dt_s if elapsed_s is None else elapsed_s
         if sp.ref is _RATE:  # members, so identity: an IntEnum == is a generic compare
-            ref.rate_step(sp.rate_rad_s, sp.rate_dot_rad_s2, dt_s)
+            ref.rate_step(sp.rate_rad_s, sp.rate_dot_rad_s2, ref_dt)
         else:
             ag = self.attitude_gains
-            ref.attitude_step(sp.q_target, ag.gain_1_s, ag.rate_max_rad_s, dt_s)
+            ref.attitude_step(sp.q_target, ag.gain_1_s, ag.rate_max_rad_s, ref_dt)
         q = est.q
         filters = self.gyro_filters
         rotors = imu.rotor_speed_rad_s

@@ -18,9 +18,12 @@ refuses a flip the airframe cannot fly:
   ``CLEARANCE_M`` above the ground.
 
 ``RotationWatch`` integrates the body rate about the flip's axis from the
-start: ``over`` says the vehicle has turned more than ``OVER_ROTATION_RAD``
-beyond the command (abort to level), ``within`` whether the end is within
-``COMPLETE_RAD`` of it (only then is the flip "complete").
+start, over the samples' own times: ``over`` says the vehicle has turned
+more than ``OVER_ROTATION_RAD`` beyond the command (abort to level),
+``within`` whether the end is within ``COMPLETE_RAD`` of it (only then is
+the flip "complete"). ``gap_trust_s`` is the longest gap in the samples
+after which that count is still good to ``COMPLETE_RAD``: a longer one
+aborts the flip to level recovery.
 """
 
 from __future__ import annotations
@@ -67,6 +70,20 @@ def check_flip_fits(spec: FlipSpec, accel_max_rad_s2: Vec3, altitude_m: float, g
         raise FlipRefused(f"the rotation would fall to {low:.1f} m, below {CLEARANCE_M:g} m: climb higher")
 
 
+def gap_trust_s(accel_max_rad_s2: float) -> float:
+    """The longest gap in the IMU samples a flip flies on through, on an axis of authority ``accel_max_rad_s2``.
+
+    Across a gap the rotation is the trapezoid of the rates either side (RotationWatch, the estimator),
+    exact while the torque acting is constant, as the plant's held command is. The torque the vehicle
+    really had is not seen: the rate may have changed at up to the axis's authority a either way, and
+    the trapezoid then misses the rotation by up to a T^2 / 4. Past COMPLETE_RAD the flip could no
+    longer be told complete or not: 42 ms on the shipped vehicles' pitch (390 rad/s^2), under
+    COM_IMU_LOSS_T's 50 ms."""
+    if not accel_max_rad_s2 > 0.0:
+        return math.inf
+    return math.sqrt(4.0 * COMPLETE_RAD / accel_max_rad_s2)
+
+
 class RotationWatch:
     """The rotation about the flip's axis since its start, against the command."""
 
@@ -77,8 +94,13 @@ class RotationWatch:
         self.commanded_rad = 2.0 * math.pi * spec.turns  # signed
         self.rotated_rad = 0.0
 
-    def update(self, rate_rad_s: Vec3, dt_s: float) -> None:
+    def update(self, rate_rad_s: Vec3, dt_s: float, since_rate_rad_s: Vec3 | None = None) -> None:
+        """Turned ``dt_s`` at ``rate_rad_s``; or, given the rate of the sample before (``since_rate_rad_s``),
+        the trapezoid of the two, exact across a gap in the samples while the torque acting is constant (the
+        plant holds the last command)."""
         w = rate_rad_s[self.axis]
+        if since_rate_rad_s is not None:
+            w = 0.5 * (w + since_rate_rad_s[self.axis])
         if math.isfinite(w):
             self.rotated_rad += w * dt_s
 
