@@ -42,6 +42,7 @@ LOCKSTEP_SWEEP = (("10% loss", ["--loss", "0.1"]),
                   ("10% loss + 2 ms jitter", ["--loss", "0.1", "--jitter-ms", "2", "--delay-ms", "0.4"]),
                   ("20% loss + 2 ms jitter", ["--loss", "0.2", "--jitter-ms", "2", "--delay-ms", "0.4"]),
                   ("20% loss", ["--loss", "0.2"]), ("30% loss", ["--loss", "0.3"]))
+FLIP_ENDS = ("FLIP: DONE", "FLIP: aborted", "Disarmed")  # the trajectory over, or the flip cut short
 LOCKSTEP_AFTER_S = 3.5  # simulated seconds flown after FLIP: DONE (the tilt is judged 2-3 s after the rotation)
 
 
@@ -125,7 +126,8 @@ def lockstep_flight(tmp: Path, impair: list[str], daemon_extra: list[str] | None
     """The same flight in lockstep at --speed 0 over impairments in simulated time. Arm, takeoff and the queued
     flip go out in one go (within the rotors' 1 s spool-up, so the flight from arming on does not depend on when
     they arrive, and the link's fates start at arming); the GCS listens, in order, until the vehicle's clock
-    (ATTITUDE.time_boot_ms, simulated time) is ``after_s`` past FLIP: DONE, then stops everything."""
+    (ATTITUDE.time_boot_ms, simulated time) is ``after_s`` past FLIP: DONE (or the flip's abort), then stops
+    everything."""
     tmp.mkdir(parents=True, exist_ok=True)
     r = LossyFlight()
     s = Stack(tmp, speed=0.0, sitl_extra=["--stats-json", str(tmp / "sitl.json"), *impair],
@@ -152,7 +154,7 @@ def lockstep_flight(tmp: Path, impair: list[str], daemon_extra: list[str] | None
             m = g.recv(["ATTITUDE", "STATUSTEXT"], timeout_s=deadline - time.monotonic())
             if m.get_type() == "ATTITUDE":
                 now_ms = m.time_boot_ms
-            elif stop_ms is None and ("FLIP: DONE" in m.text or "Disarmed" in m.text):
+            elif stop_ms is None and any(end in m.text for end in FLIP_ENDS):
                 stop_ms = now_ms + round(after_s * 1000)
         r.statustexts = list(g.statustexts)
     finally:
