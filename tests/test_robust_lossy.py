@@ -48,8 +48,9 @@ def test_lost_duplicated_and_reordered_samples_on_the_wall_clock_are_reported_by
     On the ground: a daemon starved of the CPU can only add losses (its socket overflows), and on loopback
     only the link reorders, so the daemon cannot report more reordered samples than the link reordered or
     duplicated (a duplicated reordered sample arrives stale twice). Flights over loss are judged below, in
-    simulated time: on the wall clock a daemon starved for 100 ms of a 26 rad/s flip leaves its last
-    command acting (a 1080 deg flip, once), or its samples overflow the socket and it disarms."""
+    simulated time: on the wall clock a daemon starved of the CPU mid-flip overflows its socket, and the
+    samples it loses were counted as one 20 ms step each (a 1080 deg flip, once; the cause and the fix in
+    lockstep: tests/test_flip_stall.py), or it disarms on the gap."""
     stats = tmp_path / "sitl.json"
     with harness.stack(tmp_path, speed=1.0, sitl_extra=["--no-lockstep", "--stats-json", str(stats), *WALL_LINK]) as s:
         g = s.gcs
