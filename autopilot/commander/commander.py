@@ -230,15 +230,8 @@ class Commander:
         last = self._last_sensor_t
         dt = cfg.dt_nominal_s
         elapsed: float | None = None  # the sensor time since the last sample, when the step is clamped short of it
-        if last is not None:
-            gap = sensor_t_s - last
-            if self._failsafes.check_imu_gap(self, gap):
-                # Sensor time has microsecond resolution: rounding keeps dt bit-stable
-                # from step to step, so gains that depend on dt are not recomputed.
-                gap = round(gap * 1e6) * 1e-6
-                dt = min(max(gap, cfg.dt_min_s), cfg.dt_max_s)
-                if gap > dt:  # samples went missing: the vehicle flew on for all of it
-                    elapsed = gap
+        if last is not None and self._failsafes.check_imu_gap(self, sensor_t_s - last):
+            dt, elapsed = cfg.control_step(sensor_t_s - last)
         self._last_sensor_t = sensor_t_s
         self._links.on_imu(wall_t_s)
         self._failsafes.imu_flowing(self)

@@ -43,3 +43,13 @@ class CommanderConfig:
     weight_n: float
     idle_thrust_n: float
     limits: ModeLimits
+
+    def control_step(self, gap_s: float) -> tuple[float, float | None]:
+        """The control step for a sample ``gap_s`` of sensor time after the last (within COM_IMU_LOSS_T), and
+        that sensor time when the step is clamped short of it (samples went missing, the vehicle flew on
+        through all of it: the attitude, q_d and a flip's clock still advance by it), else None."""
+        # Sensor time has microsecond resolution: rounding keeps dt bit-stable
+        # from step to step, so gains that depend on dt are not recomputed.
+        gap_s = round(gap_s * 1e6) * 1e-6
+        dt = min(max(gap_s, self.dt_min_s), self.dt_max_s)
+        return dt, (gap_s if gap_s > dt else None)
