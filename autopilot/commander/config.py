@@ -28,6 +28,7 @@ class CommanderConfig:
     sticks_loss_s: float
     takeoff_alt_m: float
     spoolup_s: float
+    disarm_land_s: float  # COM_DISARM_LAND: disarm this long after landing (having flown); <= 0 off
     takeoff_speed_m_s: float
     land_speed_m_s: float
     flip_rate_max_rad_s: float

@@ -38,8 +38,23 @@ rate loop holds level, and a bias that walks after take-off turns the vehicle un
 the realistic vehicle; the plant has no drag or GPS that would show it).
 
 Vertical: z (NED, m, positive down) and vz from the accelerometer rotated to
-NED, corrected by barometric altitude with a second-order complementary
-filter; used for altitude hold and the flip's recovery.
+NED, corrected by a height measurement with a second-order complementary
+filter; used for altitude hold and the flip's recovery. The height source is
+the barometer when a sample carries one (the daemon reads HIL_SENSOR's
+``fields_updated``), else GPS altitude (HIL_GPS, ~10 Hz: each fix corrects
+with the time since the last one, so the filter's bandwidth does not depend
+on the fix rate), as PX4's EKF2 falls back from baro to GPS height.
+``height_valid`` says a measurement arrived within ``HEIGHT_TIMEOUT_S``:
+without one the vertical channel is the accelerometer's double integral,
+which walks away within seconds, and the commander refuses what needs it.
+
+Health (PX4 EKF2's innovation checks): a measurement more than
+``HEIGHT_GATE_M`` from the estimate is not fused; when they have all been
+rejected for ``HEIGHT_REJECT_S`` the vertical channel is reset to the
+measurement and ``height_resets`` counts it (the commander says so). At
+rest with the motors off (the accelerometer reads gravity, the gyro
+nothing) the vertical speed is zero: a zero-velocity update pulls it there,
+so an estimate without a height source does not run away on the ground.
 """
 
 from __future__ import annotations
@@ -71,13 +86,19 @@ class EstimatorGains:
 
 
 _BIAS_ERR_MAX2 = math.sin(math.radians(1.0)) ** 2  # the bias integrates while the tilt error is below 1 deg
+HEIGHT_TIMEOUT_S = 1.0  # no height measurement for this long: ``height_valid`` false
+HEIGHT_GATE_M = 2.0  # innovation gate (EKF2_GPS_P_GATE 5 sigma x EKF2_GPS_P_NOISE 0.5 m = 2.5 m; baro tighter)
+HEIGHT_REJECT_S = 1.0  # measurements rejected this long: reset to the measurement
+GPS_GAP_MAX_S = 0.5  # a GPS fix corrects with at most this much time since the last one
+ZUPT_GAIN_1_S = 5.0  # at rest, motors off: vz pulled to 0 at this rate
 
 
 class Estimator:
     __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
                  "_trusted_s", "_last_baro_m", "_aligning", "_align_s", "_align_n", "_align_sum", "_filt_dt",
                  "_b0", "_a1", "_a2", "_coefs", "_filt", "tilt_aligned", "_agree_s", "_align_tol_sin2", "_err",
-                 "_err_alpha", "gyro_bias_rad_s")
+                 "_err_alpha", "gyro_bias_rad_s", "_height_age_s", "_gps_gap_s", "_baro_age_s", "_rejected_s",
+                 "height_resets", "last_innovation_m")
 
     def __init__(self, gains: EstimatorGains) -> None:
         self.gains = gains
@@ -106,6 +127,12 @@ class Estimator:
         self._err: Vec3 | None = None  # m x p smoothed over align_hold_s (the check's, at rest only)
         self._err_alpha = 1.0
         self.gyro_bias_rad_s: Vec3 = (0.0, 0.0, 0.0)  # the integral term; subtracted from the gyro
+        self._height_age_s = math.inf  # since the last height measurement (baro or GPS)
+        self._baro_age_s = math.inf  # since the last barometer sample: GPS height only without one
+        self._gps_gap_s = 0.0  # since the last GPS fix (its correction's time step)
+        self._rejected_s = 0.0  # measurements rejected by the innovation gate for this long
+        self.height_resets = 0  # vertical channel reset to a measurement after persistent rejection
+        self.last_innovation_m = 0.0  # measured minus estimated height of the last measurement
         s_tol = math.sin(min(gains.align_tol_rad, 0.5 * math.pi))
         self._align_tol_sin2 = s_tol * s_tol
 
@@ -122,10 +149,16 @@ class Estimator:
         self._agree_s = self.gains.align_hold_s
         self._err = None  # the error history was the old q's
 
+    @property
+    def height_valid(self) -> bool:
+        """A height measurement (baro or GPS) arrived within HEIGHT_TIMEOUT_S."""
+        return self._height_age_s < HEIGHT_TIMEOUT_S
+
     def reset_vertical_to_baro(self) -> bool:
         """Restart the vertical channel at the last barometric altitude, at rest (arming on the
-        ground: float32 sensor rounding leaves a slowly converging residue otherwise)."""
-        if self._last_baro_m is None:
+        ground: float32 sensor rounding leaves a slowly converging residue otherwise). Not to a GPS fix:
+        one noisy fix is worse than the filtered estimate."""
+        if self._last_baro_m is None or self._baro_age_s >= HEIGHT_TIMEOUT_S:
             return False
         self.reset_vertical(-self._last_baro_m, 0.0)
         return True
@@ -176,7 +209,7 @@ class Estimator:
             self._start_filter(mean)
 
     def update(self, gyro_rad_s: Vec3, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float,
-               motors_off: bool = False) -> None:
+               motors_off: bool = False, gps_alt_m: float | None = None) -> None:
         """One sample in; the estimate is then ``q``, ``z_m``, ``vz_m_s``, ``accel_trusted``, ``tilt_aligned``
         (no snapshot object: one per step cost more than the vertical channel). ``motors_off``: the
         vehicle is on the ground with its rotors stopped (disarmed), so the accelerometer sees gravity alone."""
@@ -275,14 +308,39 @@ class Estimator:
         w, x, y, z = q
         az_ned = (az + w * (2.0 * (x * ay - y * ax))
                   + (x * (2.0 * (z * ax - x * az)) - y * (2.0 * (y * az - z * ay)))) + g.gravity_m_s2
-        baro = baro_alt_m if baro_alt_m is not None and math.isfinite(baro_alt_m) else None
-        if baro is not None:
-            self._last_baro_m = baro
-            if not self._z_initialised:
-                self.reset_vertical(-baro)
         self.z_m += self.vz_m_s * dt_s + 0.5 * az_ned * dt_s * dt_s
         self.vz_m_s += az_ned * dt_s
-        if baro is not None:
-            err = -baro - self.z_m
-            self.z_m += g.baro_pos_gain_1_s * err * dt_s
-            self.vz_m_s += g.baro_vel_gain_1_s2 * err * dt_s
+        if motors_off and trusted:  # at rest on the ground: the zero-velocity update
+            k = ZUPT_GAIN_1_S * dt_s
+            self.vz_m_s -= (k if k < 1.0 else 1.0) * self.vz_m_s
+        self._height_age_s += dt_s
+        self._baro_age_s += dt_s
+        self._gps_gap_s += dt_s
+        if baro_alt_m is not None and math.isfinite(baro_alt_m):
+            self._last_baro_m = baro_alt_m
+            self._baro_age_s = 0.0
+            self._fuse_height(baro_alt_m, dt_s)
+        elif gps_alt_m is not None and math.isfinite(gps_alt_m):
+            gap, self._gps_gap_s = self._gps_gap_s, 0.0
+            if self._baro_age_s >= HEIGHT_TIMEOUT_S:  # the barometer first, as EKF2_HGT_REF
+                self._fuse_height(gps_alt_m, gap if gap < GPS_GAP_MAX_S else GPS_GAP_MAX_S)
+
+    def _fuse_height(self, height_m: float, dt_s: float) -> None:
+        """One height measurement (m up), fused over ``dt_s``, or rejected by the innovation gate."""
+        g = self.gains
+        self._height_age_s = 0.0
+        if not self._z_initialised:
+            self.reset_vertical(-height_m)
+        err = -height_m - self.z_m
+        self.last_innovation_m = -err
+        if abs(err) > HEIGHT_GATE_M:
+            self._rejected_s += dt_s
+            if self._rejected_s < HEIGHT_REJECT_S:
+                return
+            # vz too: what takes the estimate this far from the measurement is a vertical speed gone wrong.
+            self.reset_vertical(-height_m, 0.0)
+            self.height_resets += 1
+            err = 0.0
+        self._rejected_s = 0.0
+        self.z_m += g.baro_pos_gain_1_s * err * dt_s
+        self.vz_m_s += g.baro_vel_gain_1_s2 * err * dt_s

@@ -56,9 +56,10 @@ class Setpoint:
 class ImuInput:
     gyro_rad_s: Vec3
     accel_m_s2: Vec3
-    baro_alt_m: float | None = None
+    baro_alt_m: float | None = None  # this sample's barometric altitude (m), None without one
     # Rotor speeds as the ESCs report them (ESC_STATUS rpm, PX4 quad-X order), None without ESC telemetry.
     rotor_speed_rad_s: tuple[float, float, float, float] | None = None
+    gps_alt_m: float | None = None  # a GPS fix's altitude (m) that arrived since the last sample, else None
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,6 +81,9 @@ class CoreOutput:
     rate_d_rad_s: Vec3
     zeta_hat_nm: Vec3
     valid: bool  # False: input was rejected and motors were held/stopped
+    # The collective the mode asked for (N), before the allocator raised it for torque (airmode): what the
+    # land detector reads as thrust, as PX4's reads the rate controller's throttle, not the mixer's.
+    thrust_sp_n: float = 0.0
 
 
 MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
@@ -202,7 +206,7 @@ class FlightCore:
                               est.vz_m_s, self.reference.q_d, self.reference.rate_d_rad_s,
                               self.controller.zeta_hat_nm, False)
         est = self.estimator
-        est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on)
+        est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on, imu.gps_alt_m)
         ref = self.reference
         if sp.ref is _RATE:  # members, so identity: an IntEnum == is a generic compare
             ref.rate_step(sp.rate_rad_s, sp.rate_dot_rad_s2, dt_s)
@@ -270,4 +274,4 @@ class FlightCore:
                 lag_est.push_torque(self.allocator.torque_of((t * u1 * u1, t * u2 * u2, t * u3 * u3, t * u4 * u4)))
         self.controller.push_delivered(alloc.torque_nm, acting)
         return CoreOutput(cmd, torque, alloc, q, z_m, vz_m_s, ref.q_d, ref.rate_d_rad_s,
-                          self.controller.zeta_hat_nm, True)
+                          self.controller.zeta_hat_nm, True, thrust if sp.motors_on else 0.0)

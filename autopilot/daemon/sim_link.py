@@ -10,6 +10,12 @@ only pymavlink can read is rejected with a reason rather than dropped unseen. Th
 TCP stream reframed into one frame per call (autopilot/mavlink/tcp_link.py): the code here sees datagrams.
 Non-finite sensor values never reach the core: the core refuses the sample
 and the last valid motor command is held for that step (zero when disarmed).
+
+What is fused is what the sample's ``fields_updated`` says it carries, as PX4's simulator module
+publishes only the flagged sensors: no gyro flags, no control step (the rate loop runs on gyro data;
+the last command is held and the sample rejected with the reason); no accel flags, the last accelerometer
+reading is used again; the barometer only when its bits are set. HIL_GPS (its altitude, a 3D fix) is the
+height source when no barometer is: the fix goes to the next step once (``height_source``).
 """
 
 from __future__ import annotations
@@ -38,6 +44,10 @@ from autopilot.mavlink.link import FrameTransport, MavLink
 log = logging.getLogger(__name__)
 PRESSURE_ALT_BIT = 1 << 11
 ABS_PRESSURE_BIT = 1 << 9
+ACCEL_BITS = 0b111  # HIL_SENSOR_UPDATED_XACC | YACC | ZACC
+GYRO_BITS = 0b111 << 3  # XGYRO | YGYRO | ZGYRO
+GPS_FIX_3D = 3
+GPS_ALT_MIN_M, GPS_ALT_MAX_M = -1000.0, 20_000.0  # AMSL: the Dead Sea to above any multirotor
 ARMED_FLAG = 128
 CUSTOM_MODE_FLAG = 1
 LOCKSTEP_FLAG = 1
@@ -113,6 +123,10 @@ class SimStepper:
         self.duplicates = 0
         self._esc: tuple[int, tuple[float, float, float, float]] | None = None  # (time_usec, rad/s) last ESC_STATUS
         self.imu_watch = ImuWatch(commander.cfg.dt_nominal_s)
+        self._last_acc: tuple[float, float, float] | None = None  # for a sample without the accel bits
+        self._gps_alt_m: float | None = None  # a HIL_GPS fix not yet given to a step
+        self._gps_time_usec = -1
+        self.gps_fixes = 0
 
     def on_datagram(self, data: bytes, addr: tuple[str, int]) -> None:
         t0 = time.perf_counter_ns()
@@ -136,6 +150,8 @@ class SimStepper:
             for m in self.link.parse(data):
                 if m.get_type() == "HIL_SENSOR":  # e.g. extension fields beyond ours: say so, never drop unseen
                     self.link.reject("HIL_SENSOR the fast path cannot read", f"{len(data)} bytes")
+                elif m.get_type() == "HIL_GPS" and addr == self.peer:
+                    self._on_hil_gps(m)
                 elif self._on_message is not None and addr == self.peer:
                     self._on_message(m)
             return
@@ -176,6 +192,19 @@ class SimStepper:
         k = RAD_S_PER_RPM
         self._esc = (time_usec, (rpm[0] * k, rpm[1] * k, rpm[2] * k, rpm[3] * k))
 
+    def _on_hil_gps(self, m: Any) -> None:
+        """Keep a HIL_GPS fix's altitude for the next step: a 3D fix, in range, its time not going back."""
+        alt_m = m.alt * 1e-3
+        if m.fix_type < GPS_FIX_3D or not GPS_ALT_MIN_M <= alt_m <= GPS_ALT_MAX_M:
+            self.link.reject("HIL_GPS without a usable 3D fix", f"fix {m.fix_type} alt {alt_m:.1f} m")
+            return
+        if m.time_usec < self._gps_time_usec:
+            self.link.reject("out-of-order HIL_GPS")
+            return
+        self._gps_time_usec = m.time_usec
+        self._gps_alt_m = alt_m
+        self.gps_fixes += 1
+
     def _wait_ns(self, t0_wall_ns: int) -> int:
         """How long the sample sat in our socket before its step began: the queueing that load adds."""
         if self._fd is None:
@@ -196,16 +225,26 @@ class SimStepper:
         esc = self._esc
         # Rotor speeds only from the report of this very sample: an older one would steer the motor model.
         rotors = esc[1] if esc is not None and esc[0] == hs.time_usec else None
-        imu = ImuInput(hs.gyro, hs.acc, baro_altitude_m(hs), rotors)
-        out = c.step(imu, hs.time_usec * 1e-6, self._clock())
+        flags = hs.fields_updated
+        acc = hs.acc if flags & ACCEL_BITS == ACCEL_BITS else self._last_acc
+        out: CoreOutput | None = None
+        if flags & GYRO_BITS != GYRO_BITS or acc is None:
+            self.link.reject("HIL_SENSOR without gyro and accelerometer", f"fields_updated {flags:#x}")
+            c.on_imu_sample(self._clock())
+        else:
+            self._last_acc = acc
+            gps, self._gps_alt_m = self._gps_alt_m, None
+            out = c.step(ImuInput(hs.gyro, acc, baro_altitude_m(hs), rotors, gps), hs.time_usec * 1e-6,
+                         self._clock())
         armed = c.armed
         if not armed:
             motors = (0.0, 0.0, 0.0, 0.0)
-        elif out.valid:
+        elif out is not None and out.valid:
             motors = out.motor_cmd
         else:
             motors = self._last_motors
-            self.link.reject("non-finite HIL_SENSOR")
+            if out is not None:
+                self.link.reject("non-finite HIL_SENSOR")
         self._last_motors = motors
         frame = mavlink_fast.encode_hil_actuator_controls(
             self._seq, SYSTEM_ID, COMPONENT_ID, hs.time_usec, (*motors, *ZERO_CONTROLS[4:]),
@@ -217,6 +256,9 @@ class SimStepper:
         if t0_ns:
             # IMU-in to actuator-out: the logging below happens after the answer is on the wire.
             self.times.record(t0_ns, time.perf_counter_ns() - t0_ns, wait_ns, behind)
+        if out is None:  # nothing stepped: nothing to log, but the ground links still get their turn
+            self._after_step()
+            return
         self.steps += 1
         ref = c.core.reference
         phase = float(c.flip_phase) if c.flip_phase is not None else -1.0

@@ -83,6 +83,7 @@ def commander_config(reg: ParamRegistry, model: Vehicle, rate_hz: float) -> Comm
         obl_hold_s=float(g("COM_OBL_HOLD_T")), dl_loss_s=float(g("COM_DL_LOSS_T")), dll_act=int(g("NAV_DLL_ACT")),
         sticks_loss_s=defs.STICKS_LOSS_S.default,
         takeoff_alt_m=float(g("MIS_TAKEOFF_ALT")), spoolup_s=float(g("COM_SPOOLUP_TIME")),
+        disarm_land_s=float(g("COM_DISARM_LAND")),
         takeoff_speed_m_s=float(g("MPC_TKO_SPEED")), land_speed_m_s=float(g("MPC_LAND_SPEED")),
         flip_rate_max_rad_s=float(g("FLIP_W_MAX")), flip_ramp_s=float(g("FLIP_RAMP_T")),
         flip_elevation_s=float(g("FLIP_ELEV_T")), flip_min_alt_m=float(g("FLIP_MIN_ALT")),

@@ -105,6 +105,8 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("FLIP_THR_ELEV", DOUBLE_FLIP.thrust_elevation, 1.0, 3.0, "norm",
        "Collective during the climb phase as a multiple of the weight"),
     _f("COM_SPOOLUP_TIME", 1.0, 0.0, 5.0, "s", "Rotors idle this long after arming before a takeoff climbs"),
+    _f("COM_DISARM_LAND", 2.0, -1.0, 20.0, "s", "Disarm this long after landing, in any mode, once the vehicle has "
+       "flown since arming (PX4's); 0 or less: only AUTO.LAND disarms"),
     _f("COM_ARM_TILT", 30.0, 1.0, 90.0, "deg", "Maximum tilt to arm"),
     _f("COM_SIM_LOSS_T", 2.5, 0.1, 60.0, "s", "Wall time without any IMU sample before the sim link counts as lost"),
     # Gyro filters of the rate loop (autopilot/core/gyro_filter.py), PX4's names
