@@ -23,6 +23,7 @@ SETTLE_S = 3.0  # after "takeoff done", before the hover is judged
 # 0.025 kg m^2), and its 1.03 s of rotation on 0.2 g would fall below 1 m after the default 0.5 s climb
 # from 3 m (the flip fit check's estimate: -0.9 m): a 0.7 s climb (FLIP_ELEV_T) makes the estimate 3.0 m.
 FLIP_W_MAX, FLIP_RAMP_S, FLIP_ELEV_T = 10.0, 0.4, 0.7
+TOO_HARD_W_MAX, TOO_HARD_RAMP_S = 15.0, 0.1  # 150 rad/s^2: more than 70 % of the 68 the roll axis has
 FLIP_TOL_DEG = 10.0
 FLIP_LOW_M = 1.0
 LAND_TO_DISARM_S = 10.0
@@ -44,6 +45,8 @@ def collective_frac(r: Row) -> float:
 
 
 def test_rotorpy_takes_off_hovers_flips_lands_and_disarms_on_the_ground(tmp_path: Path) -> None:
+    """Take off to 3 m on GPS height, hover 10 s, refuse a flip past the roll axis's authority, fly the one
+    sized for it, land: judged by RotorPy's state."""
     with rotorpy_run(tmp_path, gps=True, duration_s=80.0) as run:
         g = run.gcs
         assert g.arm().result == ACCEPTED, g.statustexts
@@ -51,6 +54,9 @@ def test_rotorpy_takes_off_hovers_flips_lands_and_disarms_on_the_ground(tmp_path
         t_up = run.wait_text("takeoff done", 20.0)
         t_hover = t_up + SETTLE_S
         run.wait_sim(t_hover + HOVER_S)
+        ack = g.command(M.MAV_CMD_USER_1, 0, 1, TOO_HARD_W_MAX, TOO_HARD_RAMP_S)
+        assert ack.result == DENIED
+        run.wait_text("Flip denied: needs 150 rad/s^2", 2.0, since=0)
         run.set_param("FLIP_ELEV_T", FLIP_ELEV_T)
         ack = g.command(M.MAV_CMD_USER_1, 0, 1, FLIP_W_MAX, FLIP_RAMP_S)
         assert ack.result == ACCEPTED, g.statustexts[-5:]
@@ -85,6 +91,7 @@ def test_rotorpy_takes_off_hovers_flips_lands_and_disarms_on_the_ground(tmp_path
     # Never disarmed in the air: from the first armed step on, every disarmed step is on the ground.
     t_armed = first(rows, lambda r: r.armed).t
     assert all(on_ground(r) for r in rows if r.t >= t_armed and not r.armed)
+    assert rows[-1].missed == 0  # lockstep held: every step flew the daemon's answer to its own sample
 
 
 def test_rotorpy_dropped_from_2m_on_idle_motors_is_never_climbed_and_ends_disarmed_on_the_ground(
@@ -127,6 +134,7 @@ def test_rotorpy_dropped_from_2m_on_idle_motors_is_never_climbed_and_ends_disarm
     assert collective < HOVER_FRAC
     assert all(on_ground(r) for r in after if not r.armed)
     assert not rows[-1].armed and on_ground(rows[-1])
+    assert rows[-1].missed == 0
 
 
 def test_rotorpy_without_a_height_source_refuses_what_needs_height_and_flies_stabilized(tmp_path: Path) -> None:

@@ -164,3 +164,25 @@ def test_a_tcp_peer_that_hangs_up_without_a_frame_is_retried_and_said_once(tmp_p
     assert log.count("accepted and closed without a MAVLink frame") == 1, log
     assert "Traceback" not in log
     assert links_json(tmp_path)["links"]["sim"]["rejected"] >= 3  # the junk of each hang-up before the last, counted
+
+
+def test_a_sample_without_gyro_bits_is_answered_but_never_steps_and_says_why(tmp_path: Path) -> None:
+    """fields_updated decides what is fused (PX4's simulator module publishes only the flagged sensors): a
+    sample that does not flag its gyro cannot drive the rate loop. It is still answered (a lockstep plant
+    waits for it), holding the command, and counted with its reason."""
+    no_gyro = ACCEL_FIELDS & ~(0b111 << 3)
+    plant, daemon = run_daemon(tmp_path, "udp")
+    try:
+        plant.wait_daemon()
+        for k in range(20):
+            msg = sensor(k)
+            if k % 2:
+                msg.fields_updated = no_gyro
+            plant.send(pack(msg, "mavlink2", k))
+            assert plant.next_answer().time_usec == k * STEP_US
+    finally:
+        assert daemon.stop() == 0
+        plant.close()
+    stats = links_json(tmp_path)
+    assert stats["steps"] == 10
+    assert stats["links"]["sim"]["reasons"] == {"HIL_SENSOR without gyro and accelerometer": 10}
