@@ -7,6 +7,7 @@ bridge, with no height source, is what the refusals are asked on.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from pymavlink import mavutil
@@ -18,7 +19,7 @@ ACCEPTED, DENIED = M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_DENIED
 TAKEOFF_M = 3.0
 HOVER_TOL_M = 0.3
 HOVER_S = 10.0
-SETTLE_S = 3.0  # after "takeoff done", before the hover is judged
+SETTLE_S = 2.0  # after "takeoff done", before the hover is judged
 # The flip sized for this vehicle: 10 rad/s after a 0.4 s ramp asks 25 rad/s^2 of its 68 (1.7 N m over
 # 0.025 kg m^2), and its 1.03 s of rotation on 0.2 g would fall below 1 m after the default 0.5 s climb
 # from 3 m (the flip fit check's estimate: -0.9 m): a 0.7 s climb (FLIP_ELEV_T) makes the estimate 3.0 m.
@@ -63,13 +64,16 @@ def test_rotorpy_takes_off_hovers_flips_lands_and_disarms_on_the_ground(tmp_path
         t_flip = run.sim_time()
         run.wait_text("FLIP: complete", 15.0)
         t_flip_end = run.sim_time()
-        run.wait_sim(t_flip_end + 3.0)
+        run.wait_sim(t_flip_end + 2.0)
         assert g.command(M.MAV_CMD_NAV_LAND).result == ACCEPTED
         t_land = run.sim_time()
         g.recv("HEARTBEAT", timeout_s=120, cond=lambda m: m.get_srcComponent() == 1
                and not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
-        run.wait_sim(run.sim_time() + 1.0)
+        run.wait_sim(run.sim_time() + 0.5)
         rows = run.truth()
+    # The height was HIL_GPS's: the daemon took a fix every 0.1 s of the flight.
+    fixes = json.loads((tmp_path / "daemon_logs" / "latency.json").read_text())["gps_fixes"]
+    assert fixes >= 9 * rows[-1].t, fixes
     hover = [r for r in rows if t_hover <= r.t <= t_hover + HOVER_S]
     hover_err = max(abs(r.z - TAKEOFF_M) for r in hover)
     flip = [r for r in rows if t_flip - 0.1 <= r.t <= t_flip_end]
@@ -108,7 +112,7 @@ def test_rotorpy_dropped_from_2m_on_idle_motors_is_never_climbed_and_ends_disarm
         run.wait_sim(run.sim_time() + 2.0)
         assert g.set_mode(STABILIZED).result == ACCEPTED
         t_cut = run.sim_time()
-        run.wait_sim(t_cut + 12.0)
+        run.wait_sim(t_cut + 7.0)  # ~0.7 s falling, 1 s to detect the landing, COM_DISARM_LAND 2 s
         rows = run.truth()
     # The drop starts when the commands go idle (the mode change lands between two ACK reads).
     idle = first(rows, lambda r: collective_frac(r) <= IDLE_FRAC, t_cut - 1.0)

@@ -282,4 +282,5 @@ class SimStepper:
 
     def write_stats(self, json_path: Path, csv_path: Path) -> None:
         """latency.json and step_timing.csv (autopilot/daemon/step_timing.py)."""
-        self.times.write(json_path, csv_path, {"steps": self.steps, "duplicates": self.duplicates})
+        self.times.write(json_path, csv_path, {"steps": self.steps, "duplicates": self.duplicates,
+                                               "gps_fixes": self.gps_fixes})
