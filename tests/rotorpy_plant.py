@@ -61,6 +61,7 @@ def make_vehicle(port: int, z0_m: float, gps: GpsNoise | None):
     class GpsBridge(PX4Multirotor):
         """The bridge plus HIL_GPS from the truth (``gps`` None: the plain bridge, no height source)."""
 
+        gps_due = 0.0  # simulated time of the next HIL_GPS
         armed = False  # the last HIL_ACTUATOR_CONTROLS' armed flag, and its four motor commands
         controls = (0.0, 0.0, 0.0, 0.0)
         missed = 0  # steps flown on zero motors: no answer within ANSWER_TIMEOUT_S
@@ -83,8 +84,8 @@ def make_vehicle(port: int, z0_m: float, gps: GpsNoise | None):
             return None
 
         def step(self, state, control, t_step):
-            if gps is not None and self._gps_due <= self.t + 1e-9:
-                self._gps_due += GPS_PERIOD_S
+            if gps is not None and self.gps_due <= self.t + 1e-9:
+                self.gps_due += GPS_PERIOD_S
                 lat, lon, alt = self.enu_to_geodetic(*state["x"])
                 lat_e7, lon_e7, _ = self.geodetic_to_mavlink(lat, lon, alt)
                 alt_mm = int(round((alt + gps.sample(GPS_PERIOD_S)) * 1000.0))
@@ -96,7 +97,6 @@ def make_vehicle(port: int, z0_m: float, gps: GpsNoise | None):
 
     state = {"x": np.array([0.0, 0.0, z0_m]), "v": np.zeros(3), "q": np.array([0.0, 0.0, 0.0, 1.0]),
              "w": np.zeros(3), "wind": np.zeros(3), "rotor_speeds": np.zeros(4)}
-    GpsBridge._gps_due = 0.0
     vehicle = GpsBridge(quad_params, initial_state=state, mavlink_url=f"tcpin:127.0.0.1:{port}", lockstep=True,
                         integrator_kwargs=INTEGRATOR)
     return vehicle, state

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from autopilot.core.estimator import HEIGHT_GATE_M, HEIGHT_REJECT_S, HEIGHT_TIMEOUT_S, Estimator
+from autopilot.core.estimator import Estimator
+from autopilot.core.height_fusion import HEIGHT_GATE_M, HEIGHT_REJECT_S, HEIGHT_TIMEOUT_S
 from autopilot.params.build import estimator_gains
 
 G = 9.81
@@ -53,14 +54,14 @@ def test_a_vertical_estimate_far_from_its_measurement_is_reset_to_it_after_the_r
     fly(est, 1.0, gps=0.0)
     est.reset_vertical(-(HEIGHT_GATE_M + 3.0), 0.0)  # the estimate off by 5 m (a runaway)
     fly(est, HEIGHT_REJECT_S - 0.2, gps=0.0)
-    assert est.height_resets == 0 and est.z_m < -HEIGHT_GATE_M  # rejected, not fused: not dragged either
+    assert est.height.resets == 0 and est.z_m < -HEIGHT_GATE_M  # rejected, not fused: not dragged either
     for _ in range(4 * GPS_EVERY):  # 0.4 s more; the reset step's innovation is what the commander reports
         est.update(ZERO, LEVEL, None, DT_S, False, 0.0)
-        if est.height_resets:
+        if est.height.resets:
             # measured 0 m, the estimate 5 m up
-            assert est.last_innovation_m == pytest.approx(-(HEIGHT_GATE_M + 3.0), abs=0.1)
+            assert est.height.last_innovation_m == pytest.approx(-(HEIGHT_GATE_M + 3.0), abs=0.1)
             break
-    assert est.height_resets == 1
+    assert est.height.resets == 1
     assert est.z_m == pytest.approx(0.0, abs=0.05)
 
 

@@ -18,11 +18,12 @@ from autopilot.commander.config import CommanderConfig
 from autopilot.commander.failsafes import Failsafes
 from autopilot.commander.flip_supervisor import FlipSupervisor
 from autopilot.commander.input_watch import LinkWatch
-from autopilot.commander.land_detector import LandDetector, Landing, landed_state
+from autopilot.commander.land_detector import landed_state
+from autopilot.commander.landing import HEIGHT_MODES, NO_HEIGHT, Landings
 from autopilot.commander.mode_flight import ModeHolds, ModeStep, fly
 from autopilot.commander.modes import OffboardSetpoint, Sticks
 from autopilot.commander.types import ACCEPTED, CmdResult, Event
-from autopilot.core.flight_core import CoreOutput, FlightCore, ImuInput, Setpoint, ThrustKind
+from autopilot.core.flight_core import CoreOutput, FlightCore, ImuInput, Setpoint
 from autopilot.core.flip import FlipPhase
 from autopilot.core.frames import q_to_euler
 from autopilot.identity.mav_enums import LandedState, Result, Severity
@@ -32,10 +33,6 @@ log = logging.getLogger(__name__)
 
 
 AIRMODE_OFF_ALT_M = 0.5  # landing: below this the collective is never raised for torque
-# Modes that fly on the height estimate (its altitude or climb-rate loop): refused without a height source.
-# ACRO, STABILIZED and OFFBOARD fly the thrust they are given.
-HEIGHT_MODES = (FlightMode.LOITER, FlightMode.ALTCTL, FlightMode.TAKEOFF, FlightMode.LAND)
-NO_HEIGHT = "no height source"  # neither a barometer nor GPS altitude arriving (STATUSTEXT: 50 chars)
 
 
 @dataclass
@@ -57,11 +54,7 @@ class Commander:
         self._offboard: OffboardSetpoint | None = None
         self._sticks = Sticks()
         self._flips = FlipSupervisor(self.emit)
-        self._land = LandDetector()
-        self._height_resets = 0
-        self._height_lost = False  # the in-flight loss has been acted on
-        self._flown = False  # in the air since arming (COM_DISARM_LAND applies only then, as in PX4)
-        self._landed_s = 0.0  # armed on the ground since the last touchdown
+        self._landings = Landings()
         self._armed_s = 0.0
         self._mode_t_s = 0.0
         self._takeoff_from_param = False  # takeoff_z_m from MIS_TAKEOFF_ALT: refresh it at the next step
@@ -95,11 +88,6 @@ class Commander:
     def altitude_m(self) -> float:
         """Estimated height above home (arming point), m."""
         return self._home_z - self.core.estimator.z_m
-
-    @property
-    def height_ok(self) -> bool:
-        """A height measurement (baro, else GPS) is arriving: the modes of HEIGHT_MODES can fly."""
-        return self.core.estimator.height_valid
 
     @property
     def holds(self) -> ModeHolds:
@@ -150,7 +138,7 @@ class Commander:
         if self.armed:
             return ACCEPTED
         refusal = "" if force else self.arming_refusal(wall_t)
-        if not refusal and not force and self.mode in HEIGHT_MODES and not self.height_ok:
+        if not refusal and not force and self.mode in HEIGHT_MODES and not self.core.estimator.height_valid:
             refusal = f"Arming denied: {self.mode.px4_name} needs a height source"
         if refusal:
             return CmdResult(Result.DENIED, refusal)
@@ -163,9 +151,7 @@ class Commander:
         self.core.reset_motors((0.0, 0.0, 0.0, 0.0))
         self._holds.z_hold_m = self._home_z
         self._holds.yaw_sp_rad = q_to_euler(self.core.estimator.q)[2]
-        self._land.reset(self.landed)
-        self._height_lost = False
-        self._flown = False
+        self._landings.on_arm(self.landed)
         self._armed_s = 0.0
         self.emit(Severity.INFO, "Armed")
         return ACCEPTED
@@ -185,7 +171,7 @@ class Commander:
             return CmdResult(Result.DENIED, "Offboard denied: no setpoint stream")
         if mode == FlightMode.TAKEOFF and not self.armed:
             return CmdResult(Result.DENIED, "Takeoff denied: not armed")
-        if mode in HEIGHT_MODES and not self.height_ok:
+        if mode in HEIGHT_MODES and not self.core.estimator.height_valid:
             return CmdResult(Result.DENIED, f"{mode.px4_name} denied: {NO_HEIGHT}")
         self._failsafes.cleared_by_mode_change(self)
         self.enter_mode(mode)
@@ -194,7 +180,7 @@ class Commander:
     def takeoff(self, altitude_m: float) -> CmdResult:
         if not self.armed:
             return CmdResult(Result.DENIED, "Takeoff denied: not armed")
-        if not self.height_ok:
+        if not self.core.estimator.height_valid:
             return CmdResult(Result.DENIED, f"Takeoff denied: {NO_HEIGHT}")
         if not math.isfinite(altitude_m):  # MAVSDK sends NaN: MIS_TAKEOFF_ALT, which set_takeoff_altitude wrote
             self.enter_mode(FlightMode.TAKEOFF)  # resolved at the next step, once that PARAM_SET is applied
@@ -207,7 +193,7 @@ class Commander:
         return ACCEPTED
 
     def land(self) -> CmdResult:
-        if not self.height_ok:  # AUTO.LAND's descent rate is the height estimate's
+        if not self.core.estimator.height_valid:  # AUTO.LAND's descent rate is the height estimate's
             return CmdResult(Result.DENIED, f"Land denied: {NO_HEIGHT}")
         self.enter_mode(FlightMode.LAND)
         return ACCEPTED
@@ -221,7 +207,7 @@ class Commander:
             return CmdResult(Result.DENIED, "Flip denied: disarmed")
         if self.failsafe:
             return CmdResult(Result.DENIED, f"Flip denied: failsafe ({self.failsafe})")
-        if not self.height_ok:  # its elevation and recovery hold the height
+        if not self.core.estimator.height_valid:  # its elevation and recovery hold the height
             return CmdResult(Result.DENIED, f"Flip denied: {NO_HEIGHT}")
         return self._flips.command(self.cfg, axis, turns, rate_max_rad_s, ramp_s, land_after,
                                    self.mode == FlightMode.TAKEOFF, self._holds.takeoff_z_m, self._home_z,
@@ -278,8 +264,8 @@ class Commander:
         self._setpoint(sp, dt, wall_t_s)
         out = self.core.step(imu, sp, dt)
         self._flips.advance(dt)
-        self._check_height()
-        self._update_landed(out, imu, dt)
+        self._landings.check_height(self, self.core.estimator)
+        self._landings.update(self, out, imu, sp, self.core.altitude.gains.thrust_min_mg * cfg.weight_n, dt)
         self._mode_t_s += dt
         self.last_output = out
         return out
@@ -311,44 +297,3 @@ class Commander:
         elif step is ModeStep.TAKEOFF_DONE:
             self.enter_mode(FlightMode.LOITER, "takeoff done")
             self._holds.z_hold_m = self._holds.takeoff_z_m
-
-    def _check_height(self) -> None:
-        """The vertical estimate's health: say when the estimator reset it (its innovation check), and act
-        when the height source stops in flight in a mode that flies on it."""
-        est = self.core.estimator
-        if est.height_resets != self._height_resets:
-            self._height_resets = est.height_resets
-            self.emit(Severity.CRITICAL, f"Height estimate reset: innovation {est.last_innovation_m:.1f} m")
-        if not self.armed or self.landed or self.height_ok or self.mode not in HEIGHT_MODES:
-            return
-        if not self._height_lost:
-            # PX4 descends when its height is gone; our LAND's descent rate then runs on the accelerometer's
-            # vertical speed alone, good for the seconds it takes, and the land detector does not need it.
-            self._height_lost = True
-            self.emit(Severity.CRITICAL, "Failsafe: height source lost, landing")
-            if self.mode != FlightMode.LAND:
-                self.enter_mode(FlightMode.LAND, "height lost")
-
-    def _update_landed(self, out: CoreOutput, imu: ImuInput, dt: float) -> None:
-        sp = self._sp
-        descending = self.mode == FlightMode.LAND or (sp.thrust is ThrustKind.VELOCITY and sp.vz_sp_m_s > 0.3)
-        w = self.cfg.weight_n
-        least_n = self.core.altitude.gains.thrust_min_mg * w  # the altitude hold's least collective (MPC_THR_MIN)
-        change = self._land.update(self.landed, self.armed, self.mode, descending, out.thrust_sp_n, w,
-                                   least_n, imu.accel_m_s2, imu.gyro_rad_s, self.cfg.gravity_m_s2, dt)
-        if change is Landing.LIFTOFF:
-            self.landed = False
-            self._flown = True
-        elif change is Landing.AT_REST:
-            self.landed = True
-        elif change is Landing.TOUCHDOWN:
-            self.landed = True
-            self._landed_s = 0.0
-            self.emit(Severity.INFO, "Landed")
-            if self.mode == FlightMode.LAND:
-                self.disarm()
-        elif self.armed and self.landed and self._flown and self.cfg.disarm_land_s > 0.0:
-            self._landed_s += dt
-            if self._landed_s >= self.cfg.disarm_land_s:
-                self.emit(Severity.INFO, f"Auto disarm: landed {self.cfg.disarm_land_s:g} s (COM_DISARM_LAND)")
-                self.disarm()

@@ -38,23 +38,12 @@ rate loop holds level, and a bias that walks after take-off turns the vehicle un
 the realistic vehicle; the plant has no drag or GPS that would show it).
 
 Vertical: z (NED, m, positive down) and vz from the accelerometer rotated to
-NED, corrected by a height measurement with a second-order complementary
-filter; used for altitude hold and the flip's recovery. The height source is
-the barometer when a sample carries one (the daemon reads HIL_SENSOR's
-``fields_updated``), else GPS altitude (HIL_GPS, ~10 Hz: each fix corrects
-with the time since the last one, so the filter's bandwidth does not depend
-on the fix rate), as PX4's EKF2 falls back from baro to GPS height.
-``height_valid`` says a measurement arrived within ``HEIGHT_TIMEOUT_S``:
-without one the vertical channel is the accelerometer's double integral,
-which walks away within seconds, and the commander refuses what needs it.
-
-Health (PX4 EKF2's innovation checks): a measurement more than
-``HEIGHT_GATE_M`` from the estimate is not fused; when they have all been
-rejected for ``HEIGHT_REJECT_S`` the vertical channel is reset to the
-measurement and ``height_resets`` counts it (the commander says so). At
-rest with the motors off (the accelerometer reads gravity, the gyro
-nothing) the vertical speed is zero: a zero-velocity update pulls it there,
-so an estimate without a height source does not run away on the ground.
+NED, corrected by a height measurement (barometer, else GPS altitude; which,
+and its innovation check: autopilot/core/height_fusion.py) with a
+second-order complementary filter; used for altitude hold and the flip's
+recovery. At rest with the motors off (the accelerometer reads gravity, the
+gyro nothing) the vertical speed is zero: a zero-velocity update pulls it
+there, so an estimate without a height source does not run away on the ground.
 """
 
 from __future__ import annotations
@@ -64,6 +53,7 @@ from dataclasses import dataclass
 
 from autopilot.core.accel_lowpass import lowpass_coefficients
 from autopilot.core.frames import QUAT_IDENTITY, Quat, Vec3, q_from_euler, q_integrate, q_to_euler
+from autopilot.core.height_fusion import HeightFusion
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,19 +76,14 @@ class EstimatorGains:
 
 
 _BIAS_ERR_MAX2 = math.sin(math.radians(1.0)) ** 2  # the bias integrates while the tilt error is below 1 deg
-HEIGHT_TIMEOUT_S = 1.0  # no height measurement for this long: ``height_valid`` false
-HEIGHT_GATE_M = 2.0  # innovation gate (EKF2_GPS_P_GATE 5 sigma x EKF2_GPS_P_NOISE 0.5 m = 2.5 m; baro tighter)
-HEIGHT_REJECT_S = 1.0  # measurements rejected this long: reset to the measurement
-GPS_GAP_MAX_S = 0.5  # a GPS fix corrects with at most this much time since the last one
 ZUPT_GAIN_1_S = 5.0  # at rest, motors off: vz pulled to 0 at this rate
 
 
 class Estimator:
     __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
-                 "_trusted_s", "_last_baro_m", "_aligning", "_align_s", "_align_n", "_align_sum", "_filt_dt",
+                 "_trusted_s", "height", "_aligning", "_align_s", "_align_n", "_align_sum", "_filt_dt",
                  "_b0", "_a1", "_a2", "_coefs", "_filt", "tilt_aligned", "_agree_s", "_align_tol_sin2", "_err",
-                 "_err_alpha", "gyro_bias_rad_s", "_height_age_s", "_gps_gap_s", "_baro_age_s", "_rejected_s",
-                 "height_resets", "last_innovation_m")
+                 "_err_alpha", "gyro_bias_rad_s")
 
     def __init__(self, gains: EstimatorGains) -> None:
         self.gains = gains
@@ -110,7 +95,7 @@ class Estimator:
         self._z_initialised = False
         self.accel_trusted = False
         self._trusted_s = 0.0
-        self._last_baro_m: float | None = None
+        self.height = HeightFusion()  # the height measurements and their health
         self._aligning = False  # in the alignment window: tilt from the running mean
         self._align_s = 0.0
         self._align_n = 0
@@ -127,12 +112,6 @@ class Estimator:
         self._err: Vec3 | None = None  # m x p smoothed over align_hold_s (the check's, at rest only)
         self._err_alpha = 1.0
         self.gyro_bias_rad_s: Vec3 = (0.0, 0.0, 0.0)  # the integral term; subtracted from the gyro
-        self._height_age_s = math.inf  # since the last height measurement (baro or GPS)
-        self._baro_age_s = math.inf  # since the last barometer sample: GPS height only without one
-        self._gps_gap_s = 0.0  # since the last GPS fix (its correction's time step)
-        self._rejected_s = 0.0  # measurements rejected by the innovation gate for this long
-        self.height_resets = 0  # vertical channel reset to a measurement after persistent rejection
-        self.last_innovation_m = 0.0  # measured minus estimated height of the last measurement
         s_tol = math.sin(min(gains.align_tol_rad, 0.5 * math.pi))
         self._align_tol_sin2 = s_tol * s_tol
 
@@ -152,15 +131,16 @@ class Estimator:
     @property
     def height_valid(self) -> bool:
         """A height measurement (baro or GPS) arrived within HEIGHT_TIMEOUT_S."""
-        return self._height_age_s < HEIGHT_TIMEOUT_S
+        return self.height.valid
 
     def reset_vertical_to_baro(self) -> bool:
         """Restart the vertical channel at the last barometric altitude, at rest (arming on the
         ground: float32 sensor rounding leaves a slowly converging residue otherwise). Not to a GPS fix:
         one noisy fix is worse than the filtered estimate."""
-        if self._last_baro_m is None or self._baro_age_s >= HEIGHT_TIMEOUT_S:
+        baro = self.height.last_baro_m
+        if baro is None or not self.height.baro_fresh:
             return False
-        self.reset_vertical(-self._last_baro_m, 0.0)
+        self.reset_vertical(-baro, 0.0)
         return True
 
     def reset_vertical(self, z_m: float, vz_m_s: float = 0.0) -> None:
@@ -313,34 +293,6 @@ class Estimator:
         if motors_off and trusted:  # at rest on the ground: the zero-velocity update
             k = ZUPT_GAIN_1_S * dt_s
             self.vz_m_s -= (k if k < 1.0 else 1.0) * self.vz_m_s
-        self._height_age_s += dt_s
-        self._baro_age_s += dt_s
-        self._gps_gap_s += dt_s
-        if baro_alt_m is not None and math.isfinite(baro_alt_m):
-            self._last_baro_m = baro_alt_m
-            self._baro_age_s = 0.0
-            self._fuse_height(baro_alt_m, dt_s)
-        elif gps_alt_m is not None and math.isfinite(gps_alt_m):
-            gap, self._gps_gap_s = self._gps_gap_s, 0.0
-            if self._baro_age_s >= HEIGHT_TIMEOUT_S:  # the barometer first, as EKF2_HGT_REF
-                self._fuse_height(gps_alt_m, gap if gap < GPS_GAP_MAX_S else GPS_GAP_MAX_S)
-
-    def _fuse_height(self, height_m: float, dt_s: float) -> None:
-        """One height measurement (m up), fused over ``dt_s``, or rejected by the innovation gate."""
-        g = self.gains
-        self._height_age_s = 0.0
-        if not self._z_initialised:
-            self.reset_vertical(-height_m)
-        err = -height_m - self.z_m
-        self.last_innovation_m = -err
-        if abs(err) > HEIGHT_GATE_M:
-            self._rejected_s += dt_s
-            if self._rejected_s < HEIGHT_REJECT_S:
-                return
-            # vz too: what takes the estimate this far from the measurement is a vertical speed gone wrong.
-            self.reset_vertical(-height_m, 0.0)
-            self.height_resets += 1
-            err = 0.0
-        self._rejected_s = 0.0
-        self.z_m += g.baro_pos_gain_1_s * err * dt_s
-        self.vz_m_s += g.baro_vel_gain_1_s2 * err * dt_s
+        self.z_m, self.vz_m_s, self._z_initialised = self.height.correct(
+            self.z_m, self.vz_m_s, self._z_initialised, baro_alt_m, gps_alt_m, g.baro_pos_gain_1_s,
+            g.baro_vel_gain_1_s2, dt_s)
