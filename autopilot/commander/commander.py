@@ -18,9 +18,10 @@ from autopilot.commander.config import CommanderConfig
 from autopilot.commander.failsafes import Failsafes
 from autopilot.commander.flip_supervisor import FlipSupervisor
 from autopilot.commander.input_watch import LinkWatch
+from autopilot.commander.land_detector import landed_state
+from autopilot.commander.landing import HEIGHT_MODES, NO_HEIGHT, Landings
 from autopilot.commander.mode_flight import ModeHolds, ModeStep, fly
 from autopilot.commander.modes import OffboardSetpoint, Sticks
-from autopilot.commander.touchdown import Landing, TouchdownDetector, landed_state
 from autopilot.commander.types import ACCEPTED, CmdResult, Event
 from autopilot.core.flight_core import CoreOutput, FlightCore, ImuInput, Setpoint
 from autopilot.core.flip import FlipPhase
@@ -53,7 +54,7 @@ class Commander:
         self._offboard: OffboardSetpoint | None = None
         self._sticks = Sticks()
         self._flips = FlipSupervisor(self.emit)
-        self._touchdown = TouchdownDetector()
+        self._landings = Landings()
         self._armed_s = 0.0
         self._mode_t_s = 0.0
         self._takeoff_from_param = False  # takeoff_z_m from MIS_TAKEOFF_ALT: refresh it at the next step
@@ -137,6 +138,8 @@ class Commander:
         if self.armed:
             return ACCEPTED
         refusal = "" if force else self.arming_refusal(wall_t)
+        if not refusal and not force and self.mode in HEIGHT_MODES and not self.core.estimator.height_valid:
+            refusal = f"Arming denied: {self.mode.px4_name} needs a height source"
         if refusal:
             return CmdResult(Result.DENIED, refusal)
         self.armed = True
@@ -148,7 +151,7 @@ class Commander:
         self.core.reset_motors((0.0, 0.0, 0.0, 0.0))
         self._holds.z_hold_m = self._home_z
         self._holds.yaw_sp_rad = q_to_euler(self.core.estimator.q)[2]
-        self._touchdown.reset()
+        self._landings.on_arm(self.landed)
         self._armed_s = 0.0
         self.emit(Severity.INFO, "Armed")
         return ACCEPTED
@@ -168,6 +171,8 @@ class Commander:
             return CmdResult(Result.DENIED, "Offboard denied: no setpoint stream")
         if mode == FlightMode.TAKEOFF and not self.armed:
             return CmdResult(Result.DENIED, "Takeoff denied: not armed")
+        if mode in HEIGHT_MODES and not self.core.estimator.height_valid:
+            return CmdResult(Result.DENIED, f"{mode.px4_name} denied: {NO_HEIGHT}")
         self._failsafes.cleared_by_mode_change(self)
         self.enter_mode(mode)
         return ACCEPTED
@@ -175,6 +180,8 @@ class Commander:
     def takeoff(self, altitude_m: float) -> CmdResult:
         if not self.armed:
             return CmdResult(Result.DENIED, "Takeoff denied: not armed")
+        if not self.core.estimator.height_valid:
+            return CmdResult(Result.DENIED, f"Takeoff denied: {NO_HEIGHT}")
         if not math.isfinite(altitude_m):  # MAVSDK sends NaN: MIS_TAKEOFF_ALT, which set_takeoff_altitude wrote
             self.enter_mode(FlightMode.TAKEOFF)  # resolved at the next step, once that PARAM_SET is applied
             return ACCEPTED
@@ -186,6 +193,8 @@ class Commander:
         return ACCEPTED
 
     def land(self) -> CmdResult:
+        if not self.core.estimator.height_valid:  # AUTO.LAND's descent rate is the height estimate's
+            return CmdResult(Result.DENIED, f"Land denied: {NO_HEIGHT}")
         self.enter_mode(FlightMode.LAND)
         return ACCEPTED
 
@@ -198,6 +207,8 @@ class Commander:
             return CmdResult(Result.DENIED, "Flip denied: disarmed")
         if self.failsafe:
             return CmdResult(Result.DENIED, f"Flip denied: failsafe ({self.failsafe})")
+        if not self.core.estimator.height_valid:  # its elevation and recovery hold the height
+            return CmdResult(Result.DENIED, f"Flip denied: {NO_HEIGHT}")
         return self._flips.command(self.cfg, axis, turns, rate_max_rad_s, ramp_s, land_after,
                                    self.mode == FlightMode.TAKEOFF, self._holds.takeoff_z_m, self._home_z,
                                    not (self.landed or self.mode == FlightMode.LAND), self.core.estimator,
@@ -249,7 +260,8 @@ class Commander:
         sp = self._sp
         self._setpoint(sp, dt, elapsed, imu, wall_t_s)
         out = self.core.step(imu, sp, dt, elapsed)
-        self._update_landed(out, dt)
+        self._landings.check_height(self, self.core.estimator)
+        self._landings.update(self, out, imu, sp, self.core.altitude.gains.thrust_min_mg * cfg.weight_n, dt)
         self._mode_t_s += dt
         self.last_output = out
         return out
@@ -281,16 +293,3 @@ class Commander:
         elif step is ModeStep.TAKEOFF_DONE:
             self.enter_mode(FlightMode.LOITER, "takeoff done")
             self._holds.z_hold_m = self._holds.takeoff_z_m
-
-    def _update_landed(self, out: CoreOutput, dt: float) -> None:
-        change = self._touchdown.update(self.landed, self.armed, self.mode == FlightMode.LAND, self.altitude_m,
-                                        self.core.estimator.vz_m_s, out.allocation.thrust_n, self.cfg.weight_n, dt)
-        if change is Landing.LIFTOFF:
-            self.landed = False
-        elif change is Landing.AT_REST:
-            self.landed = True
-        elif change is Landing.TOUCHDOWN:
-            self.landed = True
-            self.emit(Severity.INFO, "Landed")
-            if self.mode == FlightMode.LAND:
-                self.disarm()

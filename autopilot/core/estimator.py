@@ -38,8 +38,12 @@ rate loop holds level, and a bias that walks after take-off turns the vehicle un
 the realistic vehicle; the plant has no drag or GPS that would show it).
 
 Vertical: z (NED, m, positive down) and vz from the accelerometer rotated to
-NED, corrected by barometric altitude with a second-order complementary
-filter; used for altitude hold and the flip's recovery.
+NED, corrected by a height measurement (barometer, else GPS altitude; which,
+and its innovation check: autopilot/core/height_fusion.py) with a
+second-order complementary filter; used for altitude hold and the flip's
+recovery. At rest with the motors off (the accelerometer reads gravity, the
+gyro nothing) the vertical speed is zero: a zero-velocity update pulls it
+there, so an estimate without a height source does not run away on the ground.
 """
 
 from __future__ import annotations
@@ -49,6 +53,7 @@ from dataclasses import dataclass
 
 from autopilot.core.accel_lowpass import lowpass_coefficients
 from autopilot.core.frames import QUAT_IDENTITY, Quat, Vec3, q_from_euler, q_integrate, q_to_euler
+from autopilot.core.height_fusion import HeightFusion
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,11 +76,12 @@ class EstimatorGains:
 
 
 _BIAS_ERR_MAX2 = math.sin(math.radians(1.0)) ** 2  # the bias integrates while the tilt error is below 1 deg
+ZUPT_GAIN_1_S = 5.0  # at rest, motors off: vz pulled to 0 at this rate
 
 
 class Estimator:
     __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
-                 "_trusted_s", "_last_baro_m", "_aligning", "_align_s", "_align_n", "_align_sum", "_filt_dt",
+                 "_trusted_s", "height", "_aligning", "_align_s", "_align_n", "_align_sum", "_filt_dt",
                  "_b0", "_a1", "_a2", "_coefs", "_filt", "tilt_aligned", "_agree_s", "_align_tol_sin2", "_err",
                  "_err_alpha", "gyro_bias_rad_s")
 
@@ -89,7 +95,7 @@ class Estimator:
         self._z_initialised = False
         self.accel_trusted = False
         self._trusted_s = 0.0
-        self._last_baro_m: float | None = None
+        self.height = HeightFusion()  # the height measurements and their health
         self._aligning = False  # in the alignment window: tilt from the running mean
         self._align_s = 0.0
         self._align_n = 0
@@ -122,12 +128,19 @@ class Estimator:
         self._agree_s = self.gains.align_hold_s
         self._err = None  # the error history was the old q's
 
+    @property
+    def height_valid(self) -> bool:
+        """A height measurement (baro or GPS) arrived within HEIGHT_TIMEOUT_S."""
+        return self.height.valid
+
     def reset_vertical_to_baro(self) -> bool:
         """Restart the vertical channel at the last barometric altitude, at rest (arming on the
-        ground: float32 sensor rounding leaves a slowly converging residue otherwise)."""
-        if self._last_baro_m is None:
+        ground: float32 sensor rounding leaves a slowly converging residue otherwise). Not to a GPS fix:
+        one noisy fix is worse than the filtered estimate."""
+        baro = self.height.last_baro_m
+        if baro is None or not self.height.baro_fresh:
             return False
-        self.reset_vertical(-self._last_baro_m, 0.0)
+        self.reset_vertical(-baro, 0.0)
         return True
 
     def reset_vertical(self, z_m: float, vz_m_s: float = 0.0) -> None:
@@ -176,12 +189,13 @@ class Estimator:
             self._start_filter(mean)
 
     def update(self, gyro_rad_s: Vec3, accel_m_s2: Vec3, baro_alt_m: float | None, dt_s: float,
-               motors_off: bool = False, elapsed_s: float | None = None) -> None:
+               motors_off: bool = False, elapsed_s: float | None = None, gps_alt_m: float | None = None) -> None:
         """One sample in; the estimate is then ``q``, ``z_m``, ``vz_m_s``, ``accel_trusted``, ``tilt_aligned``
         (no snapshot object: one per step cost more than the vertical channel). ``motors_off``: the
         vehicle is on the ground with its rotors stopped (disarmed), so the accelerometer sees gravity alone.
         ``elapsed_s``: the sensor time since the last sample when it is longer than the step ``dt_s`` (a gap
-        the control step is clamped across): the attitude turns through all of it, see below."""
+        the control step is clamped across): the attitude turns through all of it, see below. ``gps_alt_m``:
+        a GPS fix's altitude that arrived since the last sample, the height source without a barometer."""
         g = self.gains
         if dt_s != self._filt_dt:
             self._set_filter(dt_s)
@@ -281,14 +295,11 @@ class Estimator:
         w, x, y, z = q
         az_ned = (az + w * (2.0 * (x * ay - y * ax))
                   + (x * (2.0 * (z * ax - x * az)) - y * (2.0 * (y * az - z * ay)))) + g.gravity_m_s2
-        baro = baro_alt_m if baro_alt_m is not None and math.isfinite(baro_alt_m) else None
-        if baro is not None:
-            self._last_baro_m = baro
-            if not self._z_initialised:
-                self.reset_vertical(-baro)
         self.z_m += self.vz_m_s * dt_s + 0.5 * az_ned * dt_s * dt_s
         self.vz_m_s += az_ned * dt_s
-        if baro is not None:
-            err = -baro - self.z_m
-            self.z_m += g.baro_pos_gain_1_s * err * dt_s
-            self.vz_m_s += g.baro_vel_gain_1_s2 * err * dt_s
+        if motors_off and trusted:  # at rest on the ground: the zero-velocity update
+            k = ZUPT_GAIN_1_S * dt_s
+            self.vz_m_s -= (k if k < 1.0 else 1.0) * self.vz_m_s
+        self.z_m, self.vz_m_s, self._z_initialised = self.height.correct(
+            self.z_m, self.vz_m_s, self._z_initialised, baro_alt_m, gps_alt_m, g.baro_pos_gain_1_s,
+            g.baro_vel_gain_1_s2, dt_s)

@@ -60,9 +60,10 @@ class Setpoint:
 class ImuInput:
     gyro_rad_s: Vec3
     accel_m_s2: Vec3
-    baro_alt_m: float | None = None
+    baro_alt_m: float | None = None  # this sample's barometric altitude (m), None without one
     # Rotor speeds as the ESCs report them (ESC_STATUS rpm, by output index), None without ESC telemetry.
     rotor_speed_rad_s: tuple[float, float, float, float] | None = None
+    gps_alt_m: float | None = None  # a GPS fix's altitude (m) that arrived since the last sample, else None
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,6 +85,9 @@ class CoreOutput:
     rate_d_rad_s: Vec3
     zeta_hat_nm: Vec3
     valid: bool  # False: input was rejected and motors were held/stopped
+    # The collective the mode asked for (N), before the allocator raised it for torque (airmode): what the
+    # land detector reads as thrust, as PX4's reads the rate controller's throttle, not the mixer's.
+    thrust_sp_n: float = 0.0
 
 
 MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
@@ -212,7 +216,7 @@ class FlightCore:
                               est.vz_m_s, self.reference.q_d, self.reference.rate_d_rad_s,
                               self.controller.zeta_hat_nm, False)
         est = self.estimator
-        est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on, elapsed_s)
+        est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on, elapsed_s, imu.gps_alt_m)
         ref = self.reference
         ref_dt = dt_s if elapsed_s is None else elapsed_s
         if sp.ref is _RATE:  # members, so identity: an IntEnum == is a generic compare
@@ -285,4 +289,4 @@ class FlightCore:
         if self._reorder:
             cmd = self._layout.to_output(cmd)
         return CoreOutput(cmd, torque, alloc, q, z_m, vz_m_s, ref.q_d, ref.rate_d_rad_s,
-                          self.controller.zeta_hat_nm, True)
+                          self.controller.zeta_hat_nm, True, thrust if sp.motors_on else 0.0)
