@@ -1,16 +1,13 @@
 """State estimation from the IMU and barometer: attitude and vertical channel.
 
-Attitude: gyro integration with the exact exponential map (trapezoidal rate
-over the sample interval, so a flip's ramps do not bias the integral) plus a
-small accelerometer tilt correction, Mahony-style. The correction assumes the
-specific force points along -gravity, which is false in a flip (thrust cut
-to 0.2 g and rotating) or in a hard manoeuvre, so it is gated off when |a|
-is far from g or the body rate is high, and faded in again after.
+Attitude: gyro integration with the exact exponential map (trapezoidal rate over the sample interval, so a
+flip's ramps do not bias the integral) plus a small accelerometer tilt correction, Mahony-style. The correction
+assumes the specific force points along -gravity, which is false in a flip (thrust cut to 0.2 g and rotating)
+or in a hard manoeuvre, so it is gated off when |a| is far from g or the body rate is high, and faded in after.
 
-Rotor vibration: the tilt correction and the |a| trust gate read the
-accelerometer through a low-pass (``accel_cutoff_hz``; autopilot/core/accel_lowpass.py
-says which and why). The vertical channel integrates the raw accelerometer:
-vibration averages out in the integral, and a filter's lag would change altitude hold.
+Rotor vibration: the tilt correction and the |a| trust gate read the accelerometer through a low-pass
+(``accel_cutoff_hz``; autopilot/core/accel_lowpass.py says which and why). The vertical channel integrates the
+raw accelerometer: vibration averages out in the integral, and a filter's lag would change altitude hold.
 
 Alignment on the ground (``motors_off``: the daemon disarmed, so the
 accelerometer sees gravity alone):
@@ -37,13 +34,11 @@ accelerometer reads "level" in any steady hover, so the correction sees the esti
 rate loop holds level, and a bias that walks after take-off turns the vehicle unseen (about 0.15 deg/s on
 the realistic vehicle; the plant has no drag or GPS that would show it).
 
-Vertical: z (NED, m, positive down) and vz from the accelerometer rotated to
-NED, corrected by a height measurement (barometer, else GPS altitude; which,
-and its innovation check: autopilot/core/height_fusion.py) with a
-second-order complementary filter; used for altitude hold and the flip's
-recovery. At rest with the motors off (the accelerometer reads gravity, the
-gyro nothing) the vertical speed is zero: a zero-velocity update pulls it
-there, so an estimate without a height source does not run away on the ground.
+Vertical: z (NED, m, positive down) and vz from the accelerometer rotated to NED, corrected by a height
+measurement (barometer, else GPS altitude; which, and its innovation check: autopilot/core/height_fusion.py)
+with a second-order complementary filter; used for altitude hold and the flip's recovery. At rest with the
+motors off (the accelerometer reads gravity, the gyro nothing) the vertical speed is zero: a zero-velocity
+update pulls it there, so an estimate without a height source does not run away on the ground.
 """
 
 from __future__ import annotations
