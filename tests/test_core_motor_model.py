@@ -137,12 +137,17 @@ def test_a_drag_plus_reaction_yaw_step_delivers_the_asked_torque_over_k():
     assert all(d <= ask * (1 + 1e-9) for d in delivered) and delivered[-1] == pytest.approx(ask, rel=0.01)
 
 
-def test_without_a_drag_model_or_with_instant_rotors_the_yaw_share_follows_the_old_rules():
-    led_lag_only = MotorModel(motor_config(tau_s=0.025, lead_tau_s=0.0), T_MAX_N)
-    assert led_lag_only.yaw_share_alpha(DT_S) == pytest.approx(1.0 - math.exp(-DT_S / 0.025))  # the motor lag
-    assert MotorModel(motor_config(tau_s=0.025), T_MAX_N).yaw_share_alpha(DT_S) == 1.0  # no lead, no drag
+def test_rotors_without_reaction_torque_take_half_the_yaw_share_through_a_10_ms_low_pass():
+    """Item 3b: drag-only yaw through a lag; led or not, whatever the lag (a tau_m filter made a limit cycle)."""
+    for cfg in (motor_config(tau_s=0.025, lead_tau_s=0.0), motor_config(tau_s=0.025), motor_config(tau_s=0.08)):
+        m = MotorModel(cfg, T_MAX_N)
+        assert m.yaw_share_alpha(DT_S) == pytest.approx(1.0 - math.exp(-DT_S / 0.01))
+        assert m.yaw_gain == 0.5  # 1 / yaw_filter_scale
+    reacting = MotorModel(YAW, T_MAX_N)
+    reacting.yaw_share_alpha(DT_S)
+    assert reacting.yaw_gain == 1.0  # the reaction's own (1 + T_r s) against 1 / (1 + k T_r s) halves it
     instant = MotorModel(motor_config(tau_s=0.0, rotor_inertia_kg_m2=2e-5, torque_coef_m=0.016), T_MAX_N)
-    assert instant.yaw_share_alpha(DT_S) == 1.0  # no spin-up reaction modelled
+    assert instant.yaw_share_alpha(DT_S) == 1.0 and instant.yaw_gain == 1.0  # no lag: nothing to slow
     stopped = MotorModel(YAW, T_MAX_N)
     stopped.reset((0.0, 0.0, 0.0, 0.0))
     assert 0.0 < stopped.yaw_share_alpha(DT_S) < 1.0  # the speed floor: a stopped rotor does not freeze yaw

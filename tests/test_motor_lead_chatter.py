@@ -1,7 +1,8 @@
 """Issue 14 item 5: a motor lead that never chatters. In a steady hover the motor commands' standard deviation
 stays below 0.02 of full scale for any rotor lag from 5 to 80 ms, on the shipped vehicle files that have a noisy
-IMU (config/vehicle.yaml and the 5" racer config/vehicle_racer5.yaml, with and without ESC telemetry, and
-config/vehicle_noisy.yaml; config/vehicle_ideal.yaml's IMU is noiseless), flown offline by the shipped defaults
+IMU (config/vehicle.yaml and the 5" racer config/vehicle_racer5.yaml, with and without ESC telemetry,
+config/vehicle_noisy.yaml and PX4's SIH quad config/vehicle_px4_sih.yaml, whose rotors have no inertia;
+config/vehicle_ideal.yaml's IMU is noiseless), flown offline by the shipped defaults
 (config/controller.yaml) told the vehicle's lag.
 
 Unbounded, the lead's gain alpha_e / alpha grows with the lag (3.9 at 50 ms, 6.2 at 80 ms for the 12 ms target),
@@ -43,7 +44,7 @@ def hover(vehicle_file: str, lag_s: float, telemetry: bool) -> Scenario:
 
 
 FLOWN = [("vehicle.yaml", False), ("vehicle.yaml", True), ("vehicle_noisy.yaml", False),
-         ("vehicle_racer5.yaml", False), ("vehicle_racer5.yaml", True)]
+         ("vehicle_racer5.yaml", False), ("vehicle_racer5.yaml", True), ("vehicle_px4_sih.yaml", False)]
 
 
 def test_every_shipped_vehicle_file_with_a_noisy_imu_is_flown_here():

@@ -263,7 +263,7 @@ class FlightCore:
             # turns the yaw loop into a two-sample limit cycle. The yaw share is
             # slowed so drag plus reaction deliver what the law asks
             # (autopilot/core/motor_model.py, yaw_share_alpha).
-            self._yaw_nm += yaw_alpha * (torque[2] - self._yaw_nm)
+            self._yaw_nm += yaw_alpha * (motors.yaw_gain * torque[2] - self._yaw_nm)
             alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm), bounds, lead)
         else:
             alloc = Allocation(MOTORS_OFF, 0.0, ZERO3, False)

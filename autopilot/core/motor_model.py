@@ -17,6 +17,12 @@ Speeds: fractions of the top speed (the wire's unit); thrust T_max m^2; the mode
    above ~40 rad/s and one step of unmodelled delay left a ~60 Hz limit cycle; the share goes through
    1 / (1 + k T_r s) (k = ``yaw_filter_scale``, 2), so the yaw rate loop runs at half the roll/pitch
    bandwidth, as PX4's defaults do.
+3b. Rotors the model gives no inertia (RotorPy's, PX4 SIH's: ``rotor_inertia_kg_m2`` 0) yaw by their drag
+   alone, through the rotor lag, so nothing cancels a filter's lag: slowed by tau_m as above, a 50 ms
+   rotor's hover fell into a 4.4 Hz yaw limit cycle (motor-command std 0.34). The share instead gets the
+   same half bandwidth as a gain, ``yaw_gain`` = 1 / k, and a 10 ms low-pass against noise, which the yaw
+   split multiplies by 1 / (4 k_m) (12.5 N per N m on PX4's SIH quad, 7x its roll split): hover std
+   0.004-0.010 at lags of 5-80 ms (tests/test_motor_lead_chatter.py).
 4. Never ask for more than the motors can give (``motor_torque_max_nm``, Kt (I_max - I0) from the vehicle
    file): per step a rotor's speed moves at most (Q_max - k_drag Omega^2) dt / J_r up and (Q_max + k_drag
    Omega^2) dt / J_r down with a braking ESC (k_drag Omega^2 dt / J_r coasting). The model's step is clipped
@@ -37,6 +43,8 @@ Quad = tuple[float, float, float, float]
 # Below this speed fraction T_r's linearisation (dm = dT / (2 T_max m)) is not used: a stopped rotor would
 # freeze the yaw share for good. 0.1 = 1 % of the rotor's thrust.
 _YAW_SPEED_FLOOR = 0.1
+# Rotors without reaction torque: the yaw share's low-pass (item 3b).
+_DRAG_YAW_TAU_S = 0.01
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,7 +71,7 @@ class MotorModel:
 
     __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n",
                  "_static_bounds", "_deadbeat", "_react_k", "_yaw_k", "_yaw_tau_min_s", "_limited", "_up",
-                 "_down", "_drag", "_history")
+                 "_down", "_drag", "_history", "yaw_gain")
 
     def __init__(self, cfg: MotorModelConfig, thrust_max_n: float) -> None:
         self.cfg = cfg
@@ -79,6 +87,7 @@ class MotorModel:
         self._react_k = 0.0
         self._yaw_k = 0.0
         self._yaw_tau_min_s = 0.0
+        self.yaw_gain = 1.0  # what the yaw share takes of the law's yaw torque (item 3b)
         self._limited = False
         self._up = self._down = self._drag = 0.0
         self._history: deque[Quad] = deque()
@@ -119,7 +128,12 @@ class MotorModel:
         reacting = tau > 0.0 and c.torque_coef_m > 0.0 and c.rotor_inertia_kg_m2 > 0.0
         self._yaw_k = (c.yaw_filter_scale * c.rotor_inertia_kg_m2 * c.rotor_speed_max_rad_s
                        / (8.0 * c.torque_coef_m * self._thrust_max_n)) if reacting else 0.0
-        self._yaw_tau_min_s = tau if (tau > 0.0 and self._lead_gain != 1.0) else 0.0
+        if reacting:
+            self._yaw_tau_min_s = tau if self._lead_gain != 1.0 else 0.0
+            self.yaw_gain = 1.0
+        else:  # drag torque only (item 3b of the module docstring)
+            self._yaw_tau_min_s = _DRAG_YAW_TAU_S if tau > 0.0 else 0.0
+            self.yaw_gain = 1.0 / c.yaw_filter_scale if tau > 0.0 and c.yaw_filter_scale > 0.0 else 1.0
         # Per-step speed-fraction reach at the torque limit (item 4), Euler at the step's start speed:
         # up to + _up - _drag m^2, down to - _down - _drag m^2.
         q_max, jr, w_max = c.motor_torque_max_nm, c.rotor_inertia_kg_m2, c.rotor_speed_max_rad_s
