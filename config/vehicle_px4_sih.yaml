@@ -13,7 +13,13 @@ inertia_kg_m2: [0.025, 0.025, 0.030]  # SIH_IXX, SIH_IYY, SIH_IZZ; RotorPy Ixx, 
 # centre-to-rotor distance is d sqrt(2). r1 front-right, r2 back-left, r3 front-left, r4 back-right is
 # PX4's quad-X order, and rotor_directions -1, -1, 1, 1 (yaw moment about FLU z) are rotors 1 and 2 CCW
 # seen from above, 3 and 4 CW: our rotor_yaw_signs.
-arm_length_m: 0.2404
+arm_length_m: 0.2404           # d sqrt(2); the rotor list below places the rotors exactly
+# By output index, body FRD (RotorPy's FLU y flips sign): PX4's CA_ROTORn_PX/PY and KM's sign for SIH's quad-X.
+rotors:
+  - {position_m: [ 0.17,  0.17, 0.0], direction: ccw}   # 1 front right (RotorPy r1)
+  - {position_m: [-0.17, -0.17, 0.0], direction: ccw}   # 2 back left (r2)
+  - {position_m: [ 0.17, -0.17, 0.0], direction: cw}    # 3 front left (r3)
+  - {position_m: [-0.17,  0.17, 0.0], direction: cw}    # 4 back right (r4)
 thrust_coef_n_s2: 5.0e-6       # RotorPy k_eta = SIH_T_MAX / rotor_speed_max^2 (5 N per rotor)
 rotor_speed_max_rad_s: 1000.0  # RotorPy rotor_speed_max ("full throttle"); rotor_speed_min 0
 torque_coef_m: 0.02            # RotorPy k_m / k_eta = 1e-7 / 5e-6 (SIH_Q_MAX / SIH_T_MAX)
