@@ -22,7 +22,7 @@ BIASED = (0.0, 0.0, -G + 0.05)
 def fly(est: Estimator, seconds: float, accel=LEVEL, baro=None, gps=None, motors_off: bool = False) -> None:
     for k in range(round(seconds / DT_S)):
         fix = gps if gps is not None and k % GPS_EVERY == 0 else None
-        est.update(ZERO, accel, baro, DT_S, motors_off, fix)
+        est.update(ZERO, accel, baro, DT_S, motors_off, gps_alt_m=fix)
 
 
 def test_gps_altitude_holds_the_vertical_channel_without_a_barometer():
@@ -56,7 +56,7 @@ def test_a_vertical_estimate_far_from_its_measurement_is_reset_to_it_after_the_r
     fly(est, HEIGHT_REJECT_S - 0.2, gps=0.0)
     assert est.height.resets == 0 and est.z_m < -HEIGHT_GATE_M  # rejected, not fused: not dragged either
     for _ in range(4 * GPS_EVERY):  # 0.4 s more; the reset step's innovation is what the commander reports
-        est.update(ZERO, LEVEL, None, DT_S, False, 0.0)
+        est.update(ZERO, LEVEL, None, DT_S, False, gps_alt_m=0.0)
         if est.height.resets:
             # measured 0 m, the estimate 5 m up
             assert est.height.last_innovation_m == pytest.approx(-(HEIGHT_GATE_M + 3.0), abs=0.1)

@@ -1,7 +1,7 @@
 """The controller's model of the rotors: first-order speed lag, command delay, optional lag compensation.
 
-Two jobs, one model (paper-notes "ESO": feed the observer the torque the
-rotors really produce, or the lag is read as disturbance):
+One model (paper-notes "ESO": feed the observer the torque the rotors really produce, or the lag is read as
+disturbance):
 1. Predict the torque the rotors deliver over each coming control interval, from the commanded speeds
    through a first-order lag (time constant tau_m, the exact discrete step alpha = 1 - exp(-dt/tau_m)) and
    a pure delay of whole samples, and hand that to the ESO.
@@ -17,20 +17,16 @@ Speeds: fractions of the top speed (the wire's unit); thrust T_max m^2; the mode
    above ~40 rad/s and one step of unmodelled delay left a ~60 Hz limit cycle; the share goes through
    1 / (1 + k T_r s) (k = ``yaw_filter_scale``, 2), so the yaw rate loop runs at half the roll/pitch
    bandwidth, as PX4's defaults do.
-3b. Rotors the model gives no inertia (RotorPy's, PX4 SIH's: ``rotor_inertia_kg_m2`` 0) yaw by their drag
-   alone, through the rotor lag, so nothing cancels a filter's lag: slowed by tau_m as above, a 50 ms
-   rotor's hover fell into a 4.4 Hz yaw limit cycle (motor-command std 0.34). The share instead gets the
-   same half bandwidth as a gain, ``yaw_gain`` = 1 / k, and a 10 ms low-pass against noise, which the yaw
-   split multiplies by 1 / (4 k_m) (12.5 N per N m on PX4's SIH quad, 7x its roll split): hover std
-   0.004-0.010 at lags of 5-80 ms (tests/test_motor_lead_chatter.py).
+3b. Rotors without inertia (RotorPy's, SIH's) yaw by drag alone through the lag, which nothing cancels: a tau_m
+   filter made a 4.4 Hz limit cycle (hover std 0.34 at 50 ms). Half bandwidth as a gain, ``yaw_gain`` 1 / k, and
+   a 10 ms low-pass against the noise the yaw split amplifies (1 / (4 k_m)): std 0.004-0.010 at 5-80 ms.
 4. Never ask for more than the motors can give (``motor_torque_max_nm``, Kt (I_max - I0) from the vehicle
    file): per step a rotor's speed moves at most (Q_max - k_drag Omega^2) dt / J_r up and (Q_max + k_drag
    Omega^2) dt / J_r down with a braking ESC (k_drag Omega^2 dt / J_r coasting). The model's step is clipped
    there and so is the led command (u at that reach, not 0 or 1), and the allocator plans within it.
-5. Follow the measured rotors (``observe``): with ESC telemetry each report, ``rpm_delay_steps`` old, moves
-   the model's speeds by its difference from what the model said for that time, so a lag or limit the model
-   has wrong costs one step, not a drift (the flight core also fits the lag to the reports,
-   autopilot/core/lag_estimator.py).
+5. Follow the measured rotors (``observe``): each ESC report, ``rpm_delay_steps`` old, moves the model's speeds
+   by its miss of what the model said for that time, so a wrong lag or limit costs one step, not a drift (the
+   flight core also fits the lag to the reports, autopilot/core/lag_estimator.py).
 """
 
 from __future__ import annotations
@@ -43,8 +39,7 @@ Quad = tuple[float, float, float, float]
 # Below this speed fraction T_r's linearisation (dm = dT / (2 T_max m)) is not used: a stopped rotor would
 # freeze the yaw share for good. 0.1 = 1 % of the rotor's thrust.
 _YAW_SPEED_FLOOR = 0.1
-# Rotors without reaction torque: the yaw share's low-pass (item 3b).
-_DRAG_YAW_TAU_S = 0.01
+_DRAG_YAW_TAU_S = 0.01  # rotors without reaction torque: the yaw share's low-pass (item 3b)
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,13 +78,9 @@ class MotorModel:
         self._lead_gain = 1.0
         t = thrust_max_n
         self._static_bounds = ((0.0, 0.0, 0.0, 0.0), (t, t, t, t))
-        self._deadbeat = False
-        self._react_k = 0.0
-        self._yaw_k = 0.0
-        self._yaw_tau_min_s = 0.0
+        self._deadbeat = self._limited = False
+        self._react_k = self._yaw_k = self._yaw_tau_min_s = self._up = self._down = self._drag = 0.0
         self.yaw_gain = 1.0  # what the yaw share takes of the law's yaw torque (item 3b)
-        self._limited = False
-        self._up = self._down = self._drag = 0.0
         self._history: deque[Quad] = deque()
         self.reset((0.0, 0.0, 0.0, 0.0))
 
@@ -128,12 +119,9 @@ class MotorModel:
         reacting = tau > 0.0 and c.torque_coef_m > 0.0 and c.rotor_inertia_kg_m2 > 0.0
         self._yaw_k = (c.yaw_filter_scale * c.rotor_inertia_kg_m2 * c.rotor_speed_max_rad_s
                        / (8.0 * c.torque_coef_m * self._thrust_max_n)) if reacting else 0.0
-        if reacting:
-            self._yaw_tau_min_s = tau if self._lead_gain != 1.0 else 0.0
-            self.yaw_gain = 1.0
-        else:  # drag torque only (item 3b of the module docstring)
-            self._yaw_tau_min_s = _DRAG_YAW_TAU_S if tau > 0.0 else 0.0
-            self.yaw_gain = 1.0 / c.yaw_filter_scale if tau > 0.0 and c.yaw_filter_scale > 0.0 else 1.0
+        drag_only = not reacting and tau > 0.0 and c.yaw_filter_scale > 0.0  # item 3b
+        self.yaw_gain = 1.0 / c.yaw_filter_scale if drag_only else 1.0
+        self._yaw_tau_min_s = _DRAG_YAW_TAU_S if drag_only else (tau if reacting and self._lead_gain != 1.0 else 0.0)
         # Per-step speed-fraction reach at the torque limit (item 4), Euler at the step's start speed:
         # up to + _up - _drag m^2, down to - _down - _drag m^2.
         q_max, jr, w_max = c.motor_torque_max_nm, c.rotor_inertia_kg_m2, c.rotor_speed_max_rad_s
