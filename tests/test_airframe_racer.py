@@ -33,22 +33,22 @@ def test_the_racer_takes_off_flips_twice_and_lands_on_its_own_file(tmp_path: Pat
         assert v.gcs("arm").returncode == 0
         r = v.gcs("takeoff", "4")
         assert r.returncode == 0, r.stderr
-        hover = truth(tmp_path)
         r = v.gcs("flip", "--axis", "pitch", "--turns", "2")  # the onboard flip, then AUTO.LAND
         assert r.returncode == 0, r.stderr
         assert "FLIP: complete" in r.stderr, r.stderr
-        flown = truth(tmp_path)
         f = fields(v.gcs("status").stdout)
         assert (f["armed"], f["landed"]) == ("no", "ON_GROUND")
     finally:
         for p in reversed(procs):
             p.stop()
-    # Hovering at 4 m by the truth before the flip (NED z is down).
-    assert -hover[-1, Z] == pytest.approx(4.0, abs=0.3)
-    after = flown[len(hover):]
-    dt = float(after[1, T] - after[0, T])
-    assert math.degrees(float(np.sum(after[:, WY])) * dt) == pytest.approx(720.0, abs=10.0)
-    turning = np.flatnonzero(np.abs(after[:, WY]) > 1.0)
-    rotation = after[turning[0]:turning[-1] + int(1.0 / dt)]  # the rotation and the second after it
+    # Read once the SITL has exited: while it runs, its buffered log can lag the flight.
+    a = truth(tmp_path)
+    dt = float(a[1, T] - a[0, T])
+    turning = np.flatnonzero(np.abs(a[:, WY]) > 1.0)
+    assert math.degrees(float(np.sum(a[:, WY])) * dt) == pytest.approx(720.0, abs=10.0)  # the only rotation
+    # Hovering at 4 m (NED z is down) for the 1.5 s before the flip's climb (FLIP_ELEV_T 0.5 s) began.
+    start = turning[0] - int(0.5 / dt)
+    assert np.all(np.abs(-a[start - int(1.5 / dt):start, Z] - 4.0) < 0.3)
+    rotation = a[turning[0]:turning[-1] + int(1.0 / dt)]  # the rotation and the second after it
     assert float(np.min(-rotation[:, Z])) > 1.0  # never near the ground
-    assert flown[-1, ON_GROUND] == 1.0
+    assert a[-1, ON_GROUND] == 1.0
