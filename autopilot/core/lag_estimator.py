@@ -21,7 +21,11 @@ best one is used once the torque has moved enough to tell them apart (the
 candidates' predictions spread by more than ``evidence`` times the spread the
 gyro alone gives), and kept until another does clearly better (a margin
 against flapping between neighbours). In hover nothing moves the torque and
-the estimate waits: the first seconds of a flip's ramp decide it.
+the estimate waits: the first seconds of a flip's ramp decide it. Neither
+channel decides before a memory's worth of samples (``WARMUP_S``): on the
+campaign's airborne start the altitude hold's first collective step, a
+braking ESC's fast spin-down, once picked 0 ms after 0.07 s, and a 15-18 ms
+rotor flown as instant tumbled (RMS 10-25 rad/s).
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ CANDIDATES_S = (0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06)
 PRIOR_S = 0.02  # with no lag configured, until the evidence decides: a hobby rotor's (instant ones tumble)
 MEMORY_S = 0.3  # the misses' averaging time
 SWITCH_MARGIN = 0.7  # another candidate takes over once its mean miss is below this x the chosen one's
+WARMUP_S = MEMORY_S  # no choice before the misses' average has a memory's worth of flight in it
 EVIDENCE = 20.0  # the torque's effect must stand this many times above the best candidate's miss
 
 
@@ -146,13 +151,14 @@ class LagEstimator:
             self._spread = keep * self._spread + (hi - lo)
             self._n += 1
             self._thrust.update(accel_z_m_s2, self._alpha, keep, self._lp_z)
-            if self._n > 10 and self._spread > EVIDENCE * min(score):
+            warm = self._n * h >= WARMUP_S
+            if warm and self._spread > EVIDENCE * min(score):
                 best = min(range(len(score)), key=score.__getitem__)
                 cur = self.choice
                 if best != cur and score[best] < SWITCH_MARGIN * score[cur]:
                     self.choice = best
                     changed = True
-            elif self._n > 10:
+            elif warm:
                 best = self._thrust.choose(self.choice, keep)
                 if best != self.choice:
                     self.choice = best
