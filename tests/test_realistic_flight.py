@@ -86,6 +86,17 @@ def test_extra_gyro_noise_costs_adrc_no_more_than_the_pid(telemetry: bool, ratio
     assert max(m.altitude_lost_m for m in adrc) < 1.0
 
 
+@pytest.mark.parametrize("telemetry, ratio", [(False, 0.7), (True, 0.5)])
+def test_eq12s_1_5_n_m_disturbance_costs_adrc_at_most_the_issues_share_of_the_pids_error(
+        telemetry: bool, ratio: float) -> None:
+    """eq 12 read in N m: an 8 Hz tone the observer models once the tracker locks it (autopilot/core/tone.py).
+    Medians 0.58 against the PID's 1.32 with telemetry, 0.64 against 1.35 without (0.44 and 0.47)."""
+    scn = scenario(SCENARIOS / "flip_disturbance_nm_realistic.yaml", telemetry=telemetry)
+    adrc = flights(scn)
+    assert rms(adrc) <= ratio * rms(flights(scn, "pid"))
+    assert max(m.peak_rate_error_rad_s for m in adrc) < 2.5
+
+
 def test_the_inertia_model_30_percent_low_without_telemetry() -> None:
     scn = scenario(SCENARIOS / "flip_inertia_minus30_realistic.yaml", telemetry=False)
     assert rms(flights(scn)) <= 0.7 * rms(flights(scn, "pid"))

@@ -10,8 +10,8 @@ exact zero-order-hold model. Second order (paper eq 8):
     correct:  e = w_meas - w-;  w^ = w- + L1 e;  zeta^ = zeta- + L2 e
     L1 = 1 - p^2,  L2 = J (1 - p)^2 / dt
 
-Its error dynamics have the pole at z = p for any w_o dt, so unlike forward
-Euler (unstable for w_o dt > 2) it stays stable far above w_o dt = 1.
+Its error dynamics have the pole at z = p for any w_o dt, so unlike forward Euler (unstable for
+w_o dt > 2) it stays stable far above w_o dt = 1.
 
 Third order (optional, ``order=3``) adds zeta_dot as a state (a GPI-style
 extension; the paper's eq 10 carries a zeta^_dot term, and its "third-order
@@ -22,10 +22,12 @@ the estimate one sample old. Gains come from Ackermann's formula on the
 scaled model (zeta / J in rad/s^2, so one gain set serves all axes),
 computed only when dt changes.
 
-The observer must be fed the torque that will act over each coming interval
-(after allocation, through the motor-lag and delay model in
-autopilot/core/motor_model.py), never the unsaturated command: otherwise it winds
-up (paper-notes).
+The observer must be fed the torque that will act over each coming interval (after allocation,
+through the motor-lag and delay model in autopilot/core/motor_model.py), never the unsaturated
+command: otherwise it winds up (paper-notes).
+
+An axis on which autopilot/core/tone.py has locked a periodic disturbance runs a fourth,
+harmonic state instead (autopilot/core/eso_tone.py) until the tone goes.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from autopilot.core.eso_tone import AxisModel, current_gains, third_order_axis, tone_axis
 from autopilot.core.frames import ZERO3, Vec3
 
 
@@ -47,15 +50,12 @@ class EsoGains:
     # torque through the same low-pass, estimates the filtered system, this much behind the vehicle; the
     # law gets the rate and (order 3) the disturbance predicted across it.
     measurement_delay_s: float = 0.0
+    # The rotors' lag behind the lead, made up in a locked tone's prediction (autopilot/core/eso_tone.py).
+    tone_lag_s: float = 0.0
 
 
 def observer_gains(order: int, bandwidth_rad_s: float, dt_s: float) -> tuple[float, ...]:
-    """Current-estimator gains placing all poles at exp(-w_o dt) (scaled model).
-
-    Ackermann on the predictor form: L_p = phi(A) O^-1 e_n, then the current
-    form gain L = A^-1 L_p, since eig((I - L C) A) = eig(A - A L C).
-    """
-    p = math.exp(-bandwidth_rad_s * dt_s)
+    """Current-estimator gains placing all poles at exp(-w_o dt) (scaled model; eso_tone.current_gains)."""
     dt = dt_s
     if order == 2:
         a = np.array([[1.0, dt], [0.0, 1.0]])
@@ -63,27 +63,19 @@ def observer_gains(order: int, bandwidth_rad_s: float, dt_s: float) -> tuple[flo
         a = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
     else:
         raise ValueError(f"ESO order must be 2 or 3, got {order}")
-    n = order
-    c = np.zeros((1, n))
-    c[0, 0] = 1.0
-    obs = np.vstack([c @ np.linalg.matrix_power(a, i) for i in range(n)])
-    coeffs = np.poly(np.full(n, p))  # (z - p)^n
-    phi = sum(coef * np.linalg.matrix_power(a, n - i) for i, coef in enumerate(coeffs))
-    e_n = np.zeros(n)
-    e_n[-1] = 1.0
-    l_pred = phi @ np.linalg.solve(obs, e_n)
-    l_cur = np.linalg.solve(a, l_pred)
-    return tuple(float(x) for x in l_cur)
+    return tuple(float(x) for x in current_gains(a, math.exp(-bandwidth_rad_s * dt_s)))
 
 
 GAIN_CACHE_MAX = 16
+NO_TONES = (0.0, 0.0, 0.0)
 
 
 class Eso:
     """Three decoupled observers (roll, pitch, yaw) in plain floats."""
 
     __slots__ = ("_inertia", "_inv_j", "_gains", "_l", "_dt_s", "rate_hat", "_zs", "_zds", "_tau_input",
-                 "_horizon_s", "zeta_hat_nm", "_gain_cache", "rate_ahead_rad_s", "predicts_rate")
+                 "_horizon_s", "zeta_hat_nm", "_gain_cache", "rate_ahead_rad_s", "predicts_rate", "_zdds",
+                 "_tones", "_models", "_model_cache")
 
     def __init__(self, inertia_kg_m2: Vec3, gains: EsoGains) -> None:
         if gains.order not in (2, 3):
@@ -103,6 +95,10 @@ class Eso:
         self.predicts_rate = gains.measurement_delay_s > 0.0
         self._zs = [0.0, 0.0, 0.0]  # zeta / J, rad/s^2
         self._zds = [0.0, 0.0, 0.0]  # d/dt (zeta / J), rad/s^3 (order 3)
+        self._zdds = [0.0, 0.0, 0.0]  # the harmonic state of an axis with a tone (eso_tone), rad/s^4
+        self._tones = NO_TONES
+        self._models: tuple[AxisModel, ...] | None = None
+        self._model_cache: dict[tuple[float, float], AxisModel] = {}
         self._tau_input: Vec3 = ZERO3
         # zeta^ (N m), kept as a value: read every step for telemetry and the flight log.
         self.zeta_hat_nm: Vec3 = ZERO3
@@ -135,7 +131,10 @@ class Eso:
             raise ValueError(f"ESO order must be 2 or 3, got {gains.order}")
         if gains.order == 2:
             self._zds = [0.0, 0.0, 0.0]
+            self.set_tones(NO_TONES)
         self._gains = gains
+        self._model_cache = {}
+        self._models = None
         self.predicts_rate = gains.measurement_delay_s > 0.0
         self._gain_cache = {}
         self._dt_s = -1.0
@@ -146,7 +145,44 @@ class Eso:
         j = self._inertia
         self.zeta_hat_nm = (self._zs[0] * j[0], self._zs[1] * j[1], self._zs[2] * j[2])
         self._zds = [0.0, 0.0, 0.0]
+        self._zdds = [0.0, 0.0, 0.0]
+        self._tones = NO_TONES
+        self._models = None
         self._tau_input = ZERO3
+
+    @property
+    def zeta_hat_rad_s2(self) -> Vec3:
+        """zeta^ / J per axis."""
+        z = self._zs
+        return (z[0], z[1], z[2])
+
+    @property
+    def tones_rad_s(self) -> Vec3:
+        return self._tones
+
+    def set_tones(self, tones_rad_s: Vec3) -> None:
+        """Per axis, the tone to model from the next step (rad/s; 0: none). Order 3 only."""
+        if tones_rad_s == self._tones or (self._gains.order != 3 and tones_rad_s != NO_TONES):
+            return
+        old, zdd = self._tones, self._zdds
+        for i in range(3):
+            # The sinusoid o = -zdd / w^2 carries over to a new frequency; a new tone starts from none.
+            zdd[i] = zdd[i] * (tones_rad_s[i] / old[i]) ** 2 if old[i] > 0.0 and tones_rad_s[i] > 0.0 else 0.0
+        self._tones = (tones_rad_s[0], tones_rad_s[1], tones_rad_s[2])
+        self._models = None
+
+    def _axis_model(self, tone_rad_s: float, dt_s: float) -> AxisModel:
+        if tone_rad_s <= 0.0:
+            return third_order_axis(dt_s, self._l, self._horizon_s)
+        key = (tone_rad_s, dt_s)
+        m = self._model_cache.get(key)
+        if m is None:
+            if len(self._model_cache) >= GAIN_CACHE_MAX:
+                self._model_cache.clear()
+            g = self._gains
+            m = self._model_cache[key] = tone_axis(dt_s, g.bandwidth_rad_s, tone_rad_s, self._horizon_s,
+                                                   g.tone_lag_s)
+        return m
 
     def _retune(self, dt_s: float) -> None:
         # Gains depend on dt; looked up only when dt changes (not per step).
@@ -169,6 +205,9 @@ class Eso:
         """
         if abs(dt_s - self._dt_s) > 1e-12:  # jitter-free dt: gains cached
             self._retune(dt_s)
+            self._models = None
+        if self._tones != NO_TONES:
+            return self._update_tones(rate_meas_rad_s, dt_s)
         tx, ty, tz = self._tau_input
         ix, iy, iz = self._inv_j
         wx, wy, wz = self.rate_hat
@@ -216,6 +255,37 @@ class Eso:
         self.zeta_hat_nm = (z0 * jx, z1 * jy, z2 * jz)
         k = self._horizon_s
         return ((z0 + k * d0) * jx, (z1 + k * d1) * jy, (z2 + k * d2) * jz)
+
+    def _update_tones(self, meas: Vec3, dt_s: float) -> Vec3:
+        """``update`` with a tone on some axis: each axis its own model (eso_tone), in a loop."""
+        models = self._models
+        if models is None:
+            models = self._models = tuple(self._axis_model(self._tones[i], dt_s) for i in range(3))
+        zs, zds, zdds = self._zs, self._zds, self._zdds
+        w_new, z_c = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        u = [self._tau_input[i] * self._inv_j[i] for i in range(3)]
+        for i in range(3):
+            m = models[i]
+            z, zd, zdd = zs[i], zds[i], zdds[i]
+            pw = self.rate_hat[i] + dt_s * u[i] + m.a01 * z + m.a02 * zd + m.a03 * zdd
+            e = meas[i] - pw
+            nz = z + m.a12 * zd + m.a13 * zdd + m.l2 * e
+            nzd = m.a22 * zd + m.a23 * zdd + m.l3 * e
+            nzdd = m.a32 * zd + m.a33 * zdd + m.l4 * e
+            w_new[i] = pw + m.l1 * e
+            zs[i], zds[i], zdds[i] = nz, nzd, nzdd
+            z_c[i] = nz + m.k_d * nzd + m.k_dd * nzdd
+        if not math.isfinite(sum(w_new) + sum(z_c) + sum(zdds)):
+            self.reset(meas if math.isfinite(sum(meas)) else ZERO3)
+            return self.zeta_for_control_nm()
+        self.rate_hat = (w_new[0], w_new[1], w_new[2])
+        if self.predicts_rate:
+            d = self._gains.measurement_delay_s
+            self.rate_ahead_rad_s = (w_new[0] + d * (u[0] + zs[0]), w_new[1] + d * (u[1] + zs[1]),
+                                     w_new[2] + d * (u[2] + zs[2]))
+        j = self._inertia
+        self.zeta_hat_nm = (zs[0] * j[0], zs[1] * j[1], zs[2] * j[2])
+        return (z_c[0] * j[0], z_c[1] * j[1], z_c[2] * j[2])
 
     def push_delivered(self, torque_nm: Vec3) -> None:
         """Record the torque that will act over the coming interval (input to the next update)."""

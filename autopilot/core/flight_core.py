@@ -27,6 +27,7 @@ from autopilot.core.lag_estimator import RPM_FIT_CHANGE, LagEstimator, RotorLagF
 from autopilot.core.motor_model import MotorModel, MotorModelConfig
 from autopilot.core.rate_control import RateController, RateInput
 from autopilot.core.reference import ReferenceGenerator
+from autopilot.core.thrust_scale import ThrustScale
 from autopilot.core.vehicle import Vehicle
 
 
@@ -107,8 +108,10 @@ class FlightCore:
     motor_config: MotorModelConfig
     gyro_filter: GyroFilterConfig = GyroFilterConfig(0.0, 0.0, 0.0, 0, 0.0, 0.0)  # none
     reference: ReferenceGenerator = field(default_factory=ReferenceGenerator)
+    thrust_scale_en: bool = False  # MPC_USE_HTE: the collective asked is divided by the measured effectiveness
 
     def __post_init__(self) -> None:
+        self.thrust_scale = ThrustScale(self.vehicle.mass_kg, self.vehicle.gravity_m_s2)
         self.gyro_filters = GyroFilter(self.gyro_filter)
         self._observer = self.controller.rate_hat_rad_s is not None
         self._lag_est: LagEstimator | None = None
@@ -217,6 +220,7 @@ class FlightCore:
                               self.controller.zeta_hat_nm, False)
         est = self.estimator
         est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on, elapsed_s, imu.gps_alt_m)
+        scale = self.thrust_scale.update(a[2], dt_s) if self.thrust_scale_en else 1.0
         ref = self.reference
         ref_dt = dt_s if elapsed_s is None else elapsed_s
         if sp.ref is _RATE:  # members, so identity: an IntEnum == is a generic compare
@@ -264,12 +268,13 @@ class FlightCore:
             # slowed so drag plus reaction deliver what the law asks
             # (autopilot/core/motor_model.py, yaw_share_alpha).
             self._yaw_nm += yaw_alpha * (motors.yaw_gain * torque[2] - self._yaw_nm)
-            alloc = self.allocator.allocate(thrust, (torque[0], torque[1], self._yaw_nm), bounds, lead)
+            alloc = self.allocator.allocate(thrust / scale, (torque[0], torque[1], self._yaw_nm), bounds, lead)
         else:
             alloc = Allocation(MOTORS_OFF, 0.0, ZERO3, False)
         # No lead near the ground (airmode off): from stopped rotors a one-step lead
         # would kick full throttle at arming.
         cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
+        self.thrust_scale.push_thrust(thrusts[0] + thrusts[1] + thrusts[2] + thrusts[3])
         if rotors is not None:
             self._rpm_fit.push_command(cmd)
         elif lag_est is not None:

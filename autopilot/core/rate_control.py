@@ -16,6 +16,7 @@ from typing import Protocol
 from autopilot.core.adrc import AdrcGains, adrc_torque
 from autopilot.core.eso import Eso, EsoGains
 from autopilot.core.frames import Quat, Vec3
+from autopilot.core.tone import ToneConfig, ToneTracker
 
 
 @dataclass(slots=True)
@@ -46,15 +47,18 @@ class RateController(Protocol):
 
 
 class AdrcRateController:
-    """The paper's controller: ESO estimate of zeta, then the bounded law."""
+    """The paper's controller: ESO estimate of zeta, then the bounded law; a tone found in zeta^
+    (autopilot/core/tone.py) becomes the observer's internal model."""
 
-    __slots__ = ("inertia_kg_m2", "torque_max_nm", "gains", "eso")
+    __slots__ = ("inertia_kg_m2", "torque_max_nm", "gains", "eso", "tone")
 
-    def __init__(self, inertia_kg_m2: Vec3, torque_max_nm: Vec3, gains: AdrcGains, eso_gains: EsoGains) -> None:
+    def __init__(self, inertia_kg_m2: Vec3, torque_max_nm: Vec3, gains: AdrcGains, eso_gains: EsoGains,
+                 tone: ToneConfig | None = None) -> None:
         self.inertia_kg_m2 = inertia_kg_m2
         self.torque_max_nm = torque_max_nm
         self.gains = gains
         self.eso = Eso(inertia_kg_m2, eso_gains)
+        self.tone = ToneTracker(tone) if tone is not None and tone.enabled and eso_gains.order == 3 else None
 
     @property
     def zeta_hat_nm(self) -> Vec3:
@@ -64,14 +68,23 @@ class AdrcRateController:
     def rate_hat_rad_s(self) -> Vec3 | None:
         return self.eso.rate_hat
 
-    def set_gains(self, gains: AdrcGains, eso_gains: EsoGains) -> None:
-        """New law and observer gains at a step boundary, keeping the observer's estimates."""
+    def set_gains(self, gains: AdrcGains, eso_gains: EsoGains, tone: ToneConfig | None = None) -> None:
+        """New law, observer and tone-tracker settings at a step boundary, keeping the observer's estimates."""
         self.gains = gains
         self.eso.set_gains(eso_gains)
+        if tone is None or not tone.enabled or eso_gains.order != 3:
+            self.tone = None
+            self.eso.set_tones((0.0, 0.0, 0.0))
+        elif self.tone is None or self.tone.cfg != tone:
+            self.tone = ToneTracker(tone)
 
     def update(self, inp: RateInput, dt_s: float) -> Vec3:
         eso = self.eso
         zeta = eso.update(inp.rate_rad_s, dt_s)
+        if self.tone is not None:
+            tones = self.tone.update(eso.zeta_hat_rad_s2, dt_s)
+            if tones != eso.tones_rad_s:
+                eso.set_tones(tones)
         # Behind a gyro filter the law acts on the rate the observer predicts across the filter's delay.
         rate = eso.rate_ahead_rad_s if eso.predicts_rate else inp.rate_rad_s
         return adrc_torque(inp.q, rate, inp.q_d, inp.rate_d_rad_s, inp.rate_d_dot_rad_s2,
@@ -82,3 +95,5 @@ class AdrcRateController:
 
     def reset(self, rate_rad_s: Vec3) -> None:
         self.eso.reset(rate_rad_s)
+        if self.tone is not None:
+            self.tone.reset()

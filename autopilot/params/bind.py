@@ -43,7 +43,9 @@ def controller_config(reg: ParamRegistry, base: ControllerConfig) -> ControllerC
         eso_order=int(g("ADRC_ESO_ORDER")), motor_tau_s=float(g("ADRC_MOTOR_TAU")),
         motor_lead_tau_s=(base.adrc.motor_lead_tau_s if base.adrc.motor_lead_tau_s is not None else 0.0)
         if int(g("MOT_LEAD_EN")) else None, motor_lead_gain_max=float(g("MOT_LEAD_GMAX")),
-        estimate_lag=bool(int(g("ADRC_LAG_EST"))))
+        estimate_lag=bool(int(g("ADRC_LAG_EST"))), tone_enabled=bool(int(g("ADRC_TONE_EN"))),
+        tone_f_min_hz=float(g("ADRC_TONE_FMIN")), tone_f_max_hz=float(g("ADRC_TONE_FMAX")),
+        tone_amp_min_rad_s2=float(g("ADRC_TONE_AMIN")))
 
     def axes(fmt: str, names: tuple[str, ...] = _AXES) -> tuple[float, float, float]:
         a, b, c = (float(g(fmt.format(n))) for n in names)
@@ -60,7 +62,8 @@ def controller_config(reg: ParamRegistry, base: ControllerConfig) -> ControllerC
                             int(g("IMU_GYRO_DNF_HMC")) if int(g("IMU_GYRO_DNF_EN")) else 0,
                             float(g("IMU_GYRO_DNF_BW")), float(g("IMU_GYRO_DNF_MIN")))
     return dataclasses.replace(base, adrc=adrc, pid=pid, altitude=altitude, attitude_p_1_s=att, gyro_filter=filt,
-                               flip_ff_preview_s=float(g("FLIP_FF_PREVIEW")))
+                               flip_ff_preview_s=float(g("FLIP_FF_PREVIEW")),
+                               hover_thrust_est=bool(int(g("MPC_USE_HTE"))))
 
 
 def commander_config(reg: ParamRegistry, model: Vehicle, rate_hz: float) -> CommanderConfig:
@@ -107,7 +110,8 @@ def retune(core: FlightCore, cfg: ControllerConfig, kind: str) -> bool:
     """
     ctrl = core.controller
     if kind == "adrc" and isinstance(ctrl, AdrcRateController):
-        ctrl.set_gains(build.adrc_gains(cfg.adrc), build.eso_gains(cfg.adrc, cfg.gyro_filter, cfg.rate_hz))
+        ctrl.set_gains(build.adrc_gains(cfg.adrc), build.eso_gains(cfg.adrc, cfg.gyro_filter, cfg.rate_hz),
+                       build.tone_config(cfg.adrc))
     elif kind == "pid" and isinstance(ctrl, PidRateController):
         ctrl.set_gains(cfg.pid)
     else:
@@ -116,6 +120,7 @@ def retune(core: FlightCore, cfg: ControllerConfig, kind: str) -> bool:
     core.set_attitude_gains(build.attitude_gains(cfg))
     core.set_motor_config(build.motor_model_config(cfg.adrc, core.vehicle, cfg.rate_hz))
     core.set_gyro_filter(build.gyro_filter_for(kind, cfg))
+    core.thrust_scale_en = cfg.hover_thrust_est
     return True
 
 

@@ -17,6 +17,7 @@ from autopilot.core.gyro_filter import GyroFilterConfig, lowpass_delay_s
 from autopilot.core.motor_model import MotorModelConfig
 from autopilot.core.pid import PidRateController
 from autopilot.core.rate_control import AdrcRateController, RateController
+from autopilot.core.tone import ToneConfig
 from autopilot.core.vehicle import Vehicle
 from autopilot.params import defs
 from autopilot.params.controller import AdrcConfig, ControllerConfig
@@ -29,7 +30,13 @@ def adrc_gains(a: AdrcConfig) -> AdrcGains:
 def eso_gains(a: AdrcConfig, filt: GyroFilterConfig | None = None, rate_hz: float = 0.0) -> EsoGains:
     """The observer's gains; behind a gyro low-pass, its delay (``filt`` at ``rate_hz``) to predict across."""
     delay = lowpass_delay_s(filt.cutoff_hz, rate_hz) if filt is not None and rate_hz > 0.0 else 0.0
-    return EsoGains(a.eso_bandwidth_rad_s, a.eso_order, a.eso_predict_samples, delay)
+    # A locked tone is led across the modelled rotor lag, not the lead's 12 ms: on eq 12 the bounded lead
+    # delivers little at 8 Hz, and 25 ms flew best (RMS 0.56 rad/s; 12 ms 1.06, 18 ms 0.67, 35 ms 0.79).
+    return EsoGains(a.eso_bandwidth_rad_s, a.eso_order, a.eso_predict_samples, delay, a.motor_tau_s)
+
+
+def tone_config(a: AdrcConfig) -> ToneConfig:
+    return ToneConfig(a.tone_enabled, a.tone_f_min_hz, a.tone_f_max_hz, a.tone_amp_min_rad_s2)
 
 
 def estimator_gains(gravity_m_s2: float) -> EstimatorGains:
@@ -59,7 +66,7 @@ def make_rate_controller(kind: str, model: Vehicle, cfg: ControllerConfig) -> Ra
     torque_max = model.torque_bounds_nm()
     if kind == "adrc":
         return AdrcRateController(model.inertia_kg_m2, torque_max, adrc_gains(cfg.adrc),
-                                  eso_gains(cfg.adrc, cfg.gyro_filter, cfg.rate_hz))
+                                  eso_gains(cfg.adrc, cfg.gyro_filter, cfg.rate_hz), tone_config(cfg.adrc))
     if kind == "pid":
         return PidRateController(model.inertia_kg_m2, torque_max, cfg.pid)
     raise ValueError(f"unknown controller {kind!r} (adrc or pid)")
@@ -79,4 +86,5 @@ def build_core(kind: str, model: Vehicle, cfg: ControllerConfig) -> FlightCore:
         attitude_gains=attitude_gains(cfg),
         motor_config=motor_model_config(cfg.adrc, model, cfg.rate_hz),
         gyro_filter=gyro_filter_for(kind, cfg),
+        thrust_scale_en=cfg.hover_thrust_est,
     )

@@ -42,6 +42,10 @@ class AdrcConfig:
     motor_lead_tau_s: float | None = field_of(_A["motor_lead_tau_s"])
     motor_lead_gain_max: float = field_of(_A["motor_lead_gain_max"])
     estimate_lag: bool = field_of(_A["estimate_lag"])
+    tone_enabled: bool = field_of(_A["tone_enabled"])
+    tone_f_min_hz: float = field_of(_A["tone_f_min_hz"])
+    tone_f_max_hz: float = field_of(_A["tone_f_max_hz"])
+    tone_amp_min_rad_s2: float = field_of(_A["tone_amp_min_rad_s2"])
 
 
 @dataclass(frozen=True)
@@ -56,6 +60,7 @@ class ControllerConfig:
     pid_gyro_filter: GyroFilterConfig = field_of(FieldSpec(
         from_mapping(GyroFilterConfig, {}, fields=defs.PID_GYRO_FILTER_FIELDS), fields=defs.PID_GYRO_FILTER_FIELDS))
     flip_ff_preview_s: float = field_of(defs.FLIP_FF_PREVIEW)
+    hover_thrust_est: bool = field_of(defs.HOVER_THRUST_EST)
     attitude_p_1_s: Vec3 = field_of(defs.ATTITUDE_P)
     attitude_rate_max_rad_s: Vec3 = field_of(defs.ATTITUDE_RATE_MAX)
 

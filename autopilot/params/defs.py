@@ -1,25 +1,25 @@
 """Every default and bound of the autopilot, written once.
 
 This is the only module in the project where a default value or a bound is written:
-- ``PARAM_DEFS``: the MAVLink parameters (name, default, bounds, unit, description), PX4
-  names where the meaning matches PX4's; the live values are the registry's.
-- The config-file fields (``config/controller.yaml``, ``config/vehicle.yaml``) as ``FieldSpec``
-  tables keyed by field name; where a field means the same as a parameter its spec is the
-  parameter's (``_fs``), so the YAML and the MAVLink parameter cannot disagree.
-- The onboard flip's defaults are the double flip of the paper's sec 4.2 (``core.flip.DOUBLE_FLIP``,
-  the paper's data kept with the paper's block).
-- The few tunables with no parameter (yet): estimator gates, altitude-hold limits, the
-  yaw-share filter scale, the commander's timers; same metadata, not on the wire.
+- ``PARAM_DEFS``: the MAVLink parameters (name, default, bounds, unit, description), PX4 names where the
+  meaning matches PX4's; the live values are the registry's.
+- The config-file fields (``config/controller.yaml``, ``config/vehicle.yaml``) as ``FieldSpec`` tables keyed
+  by field name; where a field means the same as a parameter its spec is the parameter's (``_fs``), so the
+  YAML and the MAVLink parameter cannot disagree.
+- The onboard flip's defaults are the double flip of the paper's sec 4.2 (``core.flip.DOUBLE_FLIP``, the
+  paper's data kept with the paper's block).
+- The few tunables with no parameter (yet): estimator gates, altitude-hold limits, the yaw-share filter
+  scale, the commander's timers; same metadata, not on the wire.
 The core's classes carry no defaults: ``autopilot.params.build`` makes them from these.
 
-Order of ``PARAM_DEFS`` is the MAVLink param_index order: append new entries rather than
-reorder, so a GCS's cached index stays meaningful. Rate-loop gains (MC_*RATE_*) are NOT
-PX4's normalised gains: they are angular-acceleration gains, torque = J * (P*e +
-I*integral(e) + D*de/dt + FF*rate_sp), e = rate error in rad/s, J the body inertia.
+Order of ``PARAM_DEFS`` is the MAVLink param_index order: append new entries rather than reorder, so a
+GCS's cached index stays meaningful. Rate-loop gains (MC_*RATE_*) are NOT PX4's normalised gains: they are
+angular-acceleration gains, torque = J * (P*e + I*integral(e) + D*de/dt + FF*rate_sp), e = rate error in
+rad/s, J the body inertia.
 
-In the daemon the parameters win: the controller YAML supplies what has no parameter,
-and a field that mirrors a parameter takes the parameter's live value. The offline loop
-flies the YAML as written (``config/controller.yaml`` says where it departs from these).
+In the daemon the parameters win: the controller YAML supplies what has no parameter, and a field that
+mirrors a parameter takes the parameter's live value. The offline loop flies the YAML as written
+(``config/controller.yaml`` says where it departs from these).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def _f(name: str, default: float, lo: float, hi: float, unit: str, description: 
     return ParamDef(name, default, lo, hi, unit, description, "float")
 
 
-def _i(name: str, default: int, lo: int, hi: int, description: str) -> ParamDef:
+def _i(name: str, default: int, lo: int, hi: int, description: str) -> ParamDef:  # an enum or a switch
     return ParamDef(name, default, lo, hi, "enum", description, "int")
 
 
@@ -100,10 +100,8 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("FLIP_ELEV_T", DOUBLE_FLIP.elevation_s, 0.0, 5.0, "s", "Flip climb phase duration before rotating"),
     _f("FLIP_MIN_ALT", 2.0, 0.0, 100.0, "m", "Minimum altitude above home to start a flip"),
     _f("FLIP_MAX_TILT", 10.0, 0.0, 45.0, "deg", "Maximum tilt to start a flip (must be near level)"),
-    _f("FLIP_THR_FRAC", DOUBLE_FLIP.thrust_flip, 0.0, 1.0, "norm",
-       "Collective during rotation as a fraction of the weight"),
-    _f("FLIP_THR_ELEV", DOUBLE_FLIP.thrust_elevation, 1.0, 3.0, "norm",
-       "Collective during the climb phase as a multiple of the weight"),
+    _f("FLIP_THR_FRAC", DOUBLE_FLIP.thrust_flip, 0.0, 1.0, "norm", "Collective during rotation, x the weight"),
+    _f("FLIP_THR_ELEV", DOUBLE_FLIP.thrust_elevation, 1.0, 3.0, "norm", "Collective during the climb, x the weight"),
     _f("COM_SPOOLUP_TIME", 1.0, 0.0, 5.0, "s", "Rotors idle this long after arming before a takeoff climbs"),
     _f("COM_DISARM_LAND", 2.0, -1.0, 20.0, "s", "Disarm this long after landing, in any mode, once the vehicle has "
        "flown since arming (PX4's); 0 or less: only AUTO.LAND disarms"),
@@ -111,8 +109,7 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("COM_SIM_LOSS_T", 2.5, 0.1, 60.0, "s", "Wall time without any IMU sample before the sim link counts as lost"),
     # Gyro filters of the rate loop (autopilot/core/gyro_filter.py), PX4's names
     _i("ADRC_LAG_EST", 1, 0, 1, "1: estimate the rotor lag in flight (from ESC rpm, else from torque and rate)"),
-    _f("FLIP_FF_PREVIEW", 0.016, 0.0, 0.1, "s",
-       "Flip: the acceleration feed-forward is taken this far ahead (the rotors' torque slew)"),
+    _f("FLIP_FF_PREVIEW", 0.016, 0.0, 0.1, "s", "Flip: acceleration feed-forward taken this far ahead (torque slew)"),
     _f("IMU_GYRO_CUTOFF", 25.0, 0.0, 1000.0, "Hz", "Gyro low-pass cutoff (2nd-order Butterworth); 0 disables"),
     _f("IMU_GYRO_NF0_FRQ", 0.0, 0.0, 1000.0, "Hz", "Gyro static notch centre; 0 disables"),
     _f("IMU_GYRO_NF0_BW", 20.0, 0.0, 200.0, "Hz", "Gyro static notch bandwidth"),
@@ -122,6 +119,12 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("IMU_GYRO_DNF_MIN", 100.0, 0.0, 200.0, "Hz", "Rotor-speed notches off below this frequency"),
     # Logging (autopilot/daemon/ulog_recorder.py), PX4's name and its first two meanings
     _i("SDLOG_MODE", 0, -1, 0, "ULog: -1 off, 0 a file per arming until disarm (set in flight: ends / starts a file)"),
+    # Periodic disturbance (autopilot/core/tone.py) and thrust effectiveness (autopilot/core/thrust_scale.py)
+    _i("ADRC_TONE_EN", 1, 0, 1, "1: a periodic disturbance found in zeta^ becomes the ESO's internal model"),
+    _f("ADRC_TONE_FMIN", 2.0, 0.5, 100.0, "Hz", "Tone tracker: lowest disturbance frequency modelled"),
+    _f("ADRC_TONE_FMAX", 12.0, 1.0, 200.0, "Hz", "Tone tracker: highest disturbance frequency modelled"),
+    _f("ADRC_TONE_AMIN", 2.0, 0.0, 1000.0, "rad/s^2", "Tone tracker: band-passed RMS of zeta^/J to lock a tone"),
+    _i("MPC_USE_HTE", 1, 0, 1, "1: scale the collective by the thrust effectiveness measured in flight"),
 )
 
 _BY_NAME = {d.name: d for d in PARAM_DEFS}
@@ -153,22 +156,23 @@ ADRC_FIELDS: dict[str, FieldSpec] = {
     "motor_lead_tau_s": FieldSpec(0.012, 0.0, 1.0, "s", "rotor lag after lead compensation (MOT_LEAD_EN); null: none"),
     "motor_lead_gain_max": _fs("MOT_LEAD_GMAX"),
     "estimate_lag": FieldSpec(True, doc="estimate the rotor lag in flight (ADRC_LAG_EST)"),
+    "tone_enabled": FieldSpec(True, doc="model a periodic disturbance found in zeta^ (ADRC_TONE_EN)"),
+    "tone_f_min_hz": _fs("ADRC_TONE_FMIN"),
+    "tone_f_max_hz": _fs("ADRC_TONE_FMAX"),
+    "tone_amp_min_rad_s2": _fs("ADRC_TONE_AMIN"),
 }
 GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     "cutoff_hz": _fs("IMU_GYRO_CUTOFF"),
     "notch_hz": _fs("IMU_GYRO_NF0_FRQ"),
     "notch_bw_hz": _fs("IMU_GYRO_NF0_BW"),
-    # Off by default, as PX4 ships IMU_GYRO_DNF_EN: on the realistic vehicle the 25 Hz low-pass leaves them
-    # nothing to do (paper flip RMS the same with and without, at the profile's vibration and at twice it)
-    # and they add about 8 % to a control step.
-    "rpm_harmonics": FieldSpec(0, 0, 4, "harmonics", "rotor-speed notches per rotor (IMU_GYRO_DNF_HMC when "
-                               "IMU_GYRO_DNF_EN is 1; 0: off)"),
+    # Off by default, as PX4 ships IMU_GYRO_DNF_EN: behind the 25 Hz low-pass they change no RMS of the paper flip
+    # (at the profile's vibration and at twice it) and add about 8 % to a control step.
+    "rpm_harmonics": FieldSpec(0, 0, 4, "harmonics", "rotor-speed notches per rotor (DNF_HMC if DNF_EN; 0: off)"),
     "rpm_bw_hz": _fs("IMU_GYRO_DNF_BW"),
     "rpm_min_hz": _fs("IMU_GYRO_DNF_MIN"),
 }
-# The PID baseline's own gyro filter: none by default. On the realistic vehicle its best (RMS 0.24 rad/s on the
-# paper flip against 0.43 at an 80 Hz low-pass and 0.69 at 40 Hz): D = 0 and P alone pass little of the
-# vibration, and a filter's lag costs it more than the vibration does.
+# The PID baseline's own gyro filter: none by default, its best on the realistic vehicle (paper flip RMS 0.24 rad/s,
+# 0.43 at an 80 Hz low-pass, 0.69 at 40 Hz): D = 0 and P pass little vibration, and a filter's lag costs more.
 PID_GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     **GYRO_FILTER_FIELDS,
     "cutoff_hz": FieldSpec(0.0, 0.0, 1000.0, "Hz", "the PID baseline's gyro low-pass cutoff; 0 = none"),
@@ -193,6 +197,7 @@ ALTITUDE_FIELDS: dict[str, FieldSpec] = {
 }
 CONTROLLER_RATE_HZ = FieldSpec(500.0, 50.0, 4000.0, "Hz", "control rate = IMU rate")
 FLIP_FF_PREVIEW = _fs("FLIP_FF_PREVIEW")
+HOVER_THRUST_EST = FieldSpec(True, doc="scale the collective by the measured thrust effectiveness (MPC_USE_HTE)")
 ATTITUDE_P = _fs3("MC_ROLL_P", "MC_PITCH_P", "MC_YAW_P")
 ATTITUDE_RATE_MAX = FieldSpec((3.5, 3.5, 2.0), 0.1, 50.0, "rad/s", "attitude loop: largest rate setpoint per axis")
 
@@ -202,15 +207,13 @@ ESTIMATOR_FIELDS: dict[str, FieldSpec] = {
     "accel_fade_in_s": FieldSpec(1.0, 0.0, 10.0, "s", "correction ramps up over this long once trusted again"),
     "accel_trust_band_g": FieldSpec(0.1, 0.0, 1.0, "g", "accel trusted while | |a|/g - 1 | is below this"),
     "rate_gate_rad_s": FieldSpec(1.0, 0.0, 50.0, "rad/s", "accel ignored above this |w|"),
-    "accel_cutoff_hz": FieldSpec(10.0, 0.0, 1000.0, "Hz",
-                                 "tilt correction's accel low-pass, 2nd-order Butterworth (PX4 IMU_ACCEL_CUTOFF); "
-                                 "0: off"),
+    "accel_cutoff_hz": FieldSpec(10.0, 0.0, 1000.0, "Hz", "tilt correction's accel low-pass, 2nd-order "
+                                 "Butterworth (PX4 IMU_ACCEL_CUTOFF); 0: off"),
     "align_window_s": FieldSpec(0.2, 0.0, 10.0, "s", "initial tilt: mean accel over this long at rest"),
     "rest_gain_1_s": FieldSpec(10.0, 0.0, 100.0, "1/s", "tilt correction bandwidth with the motors off (fast "
                                "alignment on the ground), no fade-in"),
-    # At rest a 4 s time constant on a gyro that reads the bias alone. In flight none: in a steady hover the
-    # correction sees only the estimate's own tilt, which the rate loop holds level, not the bias (estimator.py);
-    # 0.05-0.4 1/s^2 left a 15 s realistic hover 2.2-2.6 deg off where the estimate is, seed 1.
+    # At rest a 4 s time constant on a gyro that reads the bias alone. In flight none: in a steady hover the correction
+    # sees the estimate's own tilt, not the bias (estimator.py); 0.05-0.4 1/s^2 left a hover 2.2-2.6 deg off, seed 1.
     "bias_gain_1_s2": FieldSpec(0.0, 0.0, 10.0, "1/s^2", "gyro bias: the tilt correction's integral gain in "
                                 "flight (Mahony k_i)"),
     "rest_bias_gain_1_s2": FieldSpec(2.5, 0.0, 100.0, "1/s^2", "gyro bias: the integral gain with the motors off"),

@@ -1,0 +1,139 @@
+"""Tone tracker: finds a periodic disturbance in the ESO's zeta^ so the observer can model it.
+
+Paper eq 12's disturbance, 1.5 cos 50t sin 5t sin 0.2t, is an 8 Hz tone. Behind 25 ms rotors and the
+gyro filter, cancelling zeta^ as estimated arrives about 60 deg late at 8 Hz, where a late cancellation
+adds as much error as it removes and the loop's sensitivity peaks (docs/method.md, "A periodic
+disturbance"). A tone, unlike broadband disturbance, can be predicted: once its frequency is known the
+observer carries it as an internal model (autopilot/core/eso.py, the harmonic state) and the law cancels
+it where it will be when the rotors answer.
+
+Per axis, on zeta^/J (rad/s^2):
+- a band-pass biquad over ADRC_TONE_FMIN..ADRC_TONE_FMAX removes the slow part (gravity offsets, the
+  flip's gyroscopic term) and the rotor-synchronous vibration above;
+- a two-tap linear-prediction fit with exponential forgetting gives the frequency: any sinusoid obeys
+  y[n] + y[n-2] = 2 cos(w dt) y[n-1], whatever its amplitude and phase, so c = sum y1 (y0 + y2) /
+  (2 sum y1^2) and w = acos(c) / dt (an amplitude-modulated tone such as eq 12's keeps its carrier);
+- the tone is locked while its band-passed RMS is at least ADRC_TONE_AMIN, over the fit's memory and now
+  (the envelope y1^2 + ((y0 - y2) / (2 sin(w dt)))^2, a sinusoid's amplitude^2 at once), and its
+  frequency holds within LOCK_SPREAD of its mean. A flip's transient has
+  energy in the band too, but its frequency wanders while it lasts, and once it has passed the fit's
+  memory still holds a steady frequency but nothing is there now. A disturbance that repeats holds still.
+  Unlocking needs half the amplitude over the memory, twice the spread, or QUIET_S below half the
+  amplitude now (eq 12's envelope passes through zero every 0.63 s), so the observer does not toggle.
+
+The output is per axis the tone's frequency, rounded to ROUND_RAD_S (the observer caches its gains per
+frequency), or 0 with no tone locked. Pure: no I/O, dt from the caller.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+FORGET_S = 0.15  # the fit's memory: a dozen periods of an 8 Hz tone
+SPREAD_S = 0.1  # the lock statistics' memory
+LOCK_SPREAD = 0.05  # mean absolute deviation of the frequency, relative, to lock (twice this unlocks)
+QUIET_S = 0.15  # a locked tone held through this long a lull
+ROUND_RAD_S = 1.0  # frequency resolution handed to the observer (its gain cache key)
+
+
+@dataclass(frozen=True, slots=True)
+class ToneConfig:
+    enabled: bool  # ADRC_TONE_EN
+    f_min_hz: float  # ADRC_TONE_FMIN: lowest tone tracked (and the band-pass's lower edge)
+    f_max_hz: float  # ADRC_TONE_FMAX: highest tone tracked (and the band-pass's upper edge)
+    amp_min_rad_s2: float  # ADRC_TONE_AMIN: band-passed RMS of zeta^/J needed to lock
+
+
+class _Axis:
+    __slots__ = ("x1", "x2", "y1", "y2", "sxy", "sxx", "syy", "env2", "quiet_s", "w_mean", "w_dev", "locked")
+
+    def __init__(self) -> None:
+        self.clear()
+
+    def clear(self) -> None:
+        self.x1 = self.x2 = self.y1 = self.y2 = 0.0
+        self.sxy = self.sxx = self.syy = self.env2 = self.quiet_s = 0.0
+        self.w_mean = self.w_dev = 0.0
+        self.locked = False
+
+
+class ToneTracker:
+    """Three independent trackers (roll, pitch, yaw); ``update`` returns the tones in rad/s (0: none)."""
+
+    __slots__ = ("cfg", "_axes", "_dt_s", "_bp", "_a", "_a_dev", "_w_lo", "_w_hi", "tones_rad_s")
+
+    def __init__(self, cfg: ToneConfig) -> None:
+        self.cfg = cfg
+        self._axes = (_Axis(), _Axis(), _Axis())
+        self._dt_s = -1.0
+        self._bp = (0.0, 0.0, 0.0, 0.0)
+        self._a = self._a_dev = 0.0
+        self._w_lo = self._w_hi = 0.0
+        self.tones_rad_s = (0.0, 0.0, 0.0)
+
+    def reset(self) -> None:
+        self._axes = (_Axis(), _Axis(), _Axis())
+        self.tones_rad_s = (0.0, 0.0, 0.0)
+
+    def _retune(self, dt_s: float) -> None:
+        c = self.cfg
+        nyq = 0.45 / dt_s
+        lo, hi = min(c.f_min_hz, nyq), min(c.f_max_hz, nyq)
+        f0 = math.sqrt(max(lo, 1e-3) * max(hi, 1e-3))
+        q = f0 / max(hi - lo, 1e-3)
+        w0 = 2.0 * math.pi * f0 * dt_s
+        alpha = math.sin(w0) / (2.0 * q)
+        a0 = 1.0 + alpha
+        # RBJ band-pass (0 dB at f0): b = (alpha, 0, -alpha) / a0, a = (1, -2 cos w0, 1 - alpha) / a0.
+        self._bp = (alpha / a0, -2.0 * math.cos(w0) / a0, (1.0 - alpha) / a0, 0.0)
+        self._a = min(1.0, dt_s / FORGET_S)
+        self._a_dev = min(1.0, dt_s / SPREAD_S)
+        self._w_lo, self._w_hi = 2.0 * math.pi * lo, 2.0 * math.pi * hi
+        self._dt_s = dt_s
+
+    def update(self, zeta_per_j: tuple[float, float, float], dt_s: float) -> tuple[float, float, float]:
+        """One sample of zeta^/J per axis (rad/s^2); returns the locked tones (rad/s, 0: none)."""
+        if not self.cfg.enabled or dt_s <= 0.0:
+            return self.tones_rad_s
+        if abs(dt_s - self._dt_s) > 1e-12:
+            self._retune(dt_s)
+        b0, a1, a2, _ = self._bp
+        a, a_dev = self._a, self._a_dev
+        amin2 = self.cfg.amp_min_rad_s2 ** 2
+        out = [0.0, 0.0, 0.0]
+        for i, s in enumerate(self._axes):
+            x = zeta_per_j[i]
+            if not math.isfinite(x):
+                s.clear()  # this axis starts over; the others keep their tones
+                continue
+            y = b0 * (x - s.x2) - a1 * s.y1 - a2 * s.y2
+            s.x2, s.x1 = s.x1, x
+            y1, y2 = s.y1, s.y2
+            s.y2, s.y1 = y1, y
+            s.sxy += a * (y1 * (y + y2) - s.sxy)
+            s.sxx += a * (y1 * y1 - s.sxx)
+            s.syy += a * (y * y - s.syy)
+            if s.sxx <= 0.0:
+                continue
+            c = s.sxy / (2.0 * s.sxx)
+            w = math.acos(1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)) / dt_s
+            if s.w_mean == 0.0:  # first estimate: the spread starts at 100 %, so a lock takes ~0.3 s
+                s.w_mean = s.w_dev = w
+            s.w_mean += a_dev * (w - s.w_mean)
+            s.w_dev += a_dev * (abs(w - s.w_mean) - s.w_dev)
+            wm = s.w_mean
+            sq = 2.0 * math.sin(wm * dt_s)
+            env2 = y1 * y1 + ((y - y2) / sq) ** 2 if sq > 1e-6 else 0.0
+            # Amplitude^2 against RMS^2: a sinusoid's is twice.
+            s.quiet_s = 0.0 if env2 >= 0.5 * amin2 else s.quiet_s + dt_s
+            inside = self._w_lo <= wm <= self._w_hi
+            if s.locked:
+                s.locked = (inside and s.syy >= 0.25 * amin2 and s.w_dev <= 2.0 * LOCK_SPREAD * wm
+                            and s.quiet_s < QUIET_S)
+            else:
+                s.locked = inside and s.syy >= amin2 and env2 >= 2.0 * amin2 and s.w_dev <= LOCK_SPREAD * wm
+            if s.locked:
+                out[i] = ROUND_RAD_S * round(wm / ROUND_RAD_S)
+        self.tones_rad_s = (out[0], out[1], out[2])
+        return self.tones_rad_s
