@@ -26,7 +26,7 @@ def fly(true_scale: float, seconds: float, vibration_m_s2: float = 0.0, seed: in
             + 0.05 * rng.gauss(0.0, 1.0)
         est.update(az if k else math.nan, DT_S)
         t_prev = MASS_KG * G * (1.0 + 0.5 * math.sin(2 * math.pi * 1.5 * t))
-        est.push_thrust(t_prev)
+        est.push_thrust(t_prev, 0.05)
     return est
 
 
@@ -37,14 +37,19 @@ def test_the_scale_is_found_in_a_tenth_of_a_second_through_vibration(true_scale)
     assert abs(fly(true_scale, 1.0, vibration_m_s2=10.0).scale - true_scale) < 0.01
 
 
-def test_idle_and_a_flip_cut_are_left_out_and_wild_values_clamped():
+def test_idle_a_flip_and_its_differential_are_left_out_and_wild_values_clamped():
     est = ThrustScale(MASS_KG, G)
     for _ in range(500):  # idle on the ground: 0.1 m g modelled, the accelerometer sees gravity
-        est.push_thrust(0.1 * MASS_KG * G)
+        est.push_thrust(0.1 * MASS_KG * G, 0.0)
         est.update(-G, DT_S)
+    for _ in range(500):  # a flip: 0.8 g measured for 1 g modelled, but turning, or the rotors told apart
+        est.push_thrust(MASS_KG * G, 0.0)
+        est.update(-0.8 * G, DT_S, 26.0 ** 2)
+        est.push_thrust(MASS_KG * G, 0.5)
+        est.update(-0.8 * G, DT_S)
     assert est.scale == 1.0
     for _ in range(500):  # a rotor failure or a mount gone: the accelerometer says 5x
-        est.push_thrust(MASS_KG * G)
+        est.push_thrust(MASS_KG * G, 0.0)
         est.update(-5.0 * G, DT_S)
     assert est.scale == SCALE_LIMITS[1]
     est.reset()
@@ -61,7 +66,8 @@ def test_the_core_divides_the_collective_by_the_scale():
     for en in (False, True):
         core = build_core("adrc", v, dataclasses.replace(ControllerConfig(), hover_thrust_est=en))
         core.reset_motors((0.6, 0.6, 0.6, 0.6))
-        sp = Setpoint(ref=RefKind.ATTITUDE, thrust=ThrustKind.DIRECT, thrust_n=v.mass_kg * v.gravity_m_s2)
+        sp = Setpoint(ref=RefKind.ATTITUDE, thrust=ThrustKind.DIRECT, thrust_n=v.mass_kg * v.gravity_m_s2,
+                      clear_of_ground=True)
         az = -v.gravity_m_s2
         for _ in range(500):  # rotors 20 % weaker than modelled: the accelerometer reads 0.8 of the thrust sent
             out = core.step(ImuInput((0.0, 0.0, 0.0), (0.0, 0.0, az)), sp, DT_S)

@@ -279,6 +279,7 @@ class Commander:
             return
         sp.motors_on = True
         sp.airmode = not self.landed and not (self.mode == FlightMode.LAND and self.altitude_m < AIRMODE_OFF_ALT_M)
+        sp.clear_of_ground = not self.landed and self.altitude_m > AIRMODE_OFF_ALT_M
         if self._flips.active:
             done = self._flips.setpoint(sp, est, imu.gyro_rad_s, dt, elapsed)
             if done is not None:

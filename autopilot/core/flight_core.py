@@ -54,6 +54,7 @@ class Setpoint:
     vz_sp_m_s: float = 0.0
     motors_on: bool = True
     airmode: bool = True  # may raise the collective to fit torque (off near the ground)
+    clear_of_ground: bool = False  # flying clear of the ground: the thrust effectiveness may be learnt
 
 
 # Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
@@ -220,7 +221,9 @@ class FlightCore:
                               self.controller.zeta_hat_nm, False)
         est = self.estimator
         est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on, elapsed_s, imu.gps_alt_m)
-        scale = self.thrust_scale.update(a[2], dt_s) if self.thrust_scale_en else 1.0
+        # Learnt clear of the ground only: a spooling-up vehicle has left "landed" but the ground holds it up.
+        scale = self.thrust_scale.update(a[2], dt_s, g[0] * g[0] + g[1] * g[1] + g[2] * g[2], sp.clear_of_ground) \
+            if self.thrust_scale_en else 1.0
         ref = self.reference
         ref_dt = dt_s if elapsed_s is None else elapsed_s
         if sp.ref is _RATE:  # members, so identity: an IntEnum == is a generic compare
@@ -274,7 +277,7 @@ class FlightCore:
         # No lead near the ground (airmode off): from stopped rotors a one-step lead
         # would kick full throttle at arming.
         cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
-        self.thrust_scale.push_thrust(thrusts[0] + thrusts[1] + thrusts[2] + thrusts[3])
+        self.thrust_scale.push_thrust(thrusts[0] + thrusts[1] + thrusts[2] + thrusts[3], max(cmd) - min(cmd))
         if rotors is not None:
             self._rpm_fit.push_command(cmd)
         elif lag_est is not None:

@@ -12,6 +12,10 @@ The body-z specific force is -T/m at any attitude (thrust is along body z, the m
     scale = sum(-a_z m_model T_model) / sum(T_model^2)
 
 over the samples with a useful thrust, with forgetting (``MEMORY_S``), is the true thrust per modelled newton.
+Only near-hover samples count: body rates below ``RATE_MAX_RAD_S`` and rotor commands within
+``SPREAD_MAX`` of each other. In a flip the torque drives rotors into their limits and the pack's sag
+unevenly, and over a lossy link the rotors hold commands the model never saw: the scale read there
+drifted to 1.1 and a lossy double flip turned 820 deg.
 T_model is the collective the motor model predicted for the interval the sample closes (its lag, and with
 ESC telemetry the measured rotors). The vibration's tones average out over the memory; a prior of
 ``PRIOR_S`` of hover at scale 1 keeps the first samples from deciding alone. The core divides the collective
@@ -25,6 +29,8 @@ import math
 MEMORY_S = 0.2  # forgetting: a pack sags over seconds, and the campaign's flip climbs 0.1 s after the start
 PRIOR_S = 0.02  # weight of the scale-1 prior, as this much hover
 THRUST_MIN_MG = 0.3  # samples with less modelled thrust than this (x weight) are left out: idle, a flip's cut
+RATE_MAX_RAD_S = 1.0  # as the attitude estimator's accelerometer gate
+SPREAD_MAX = 0.3  # largest difference between rotor commands (fractions) of a collective sample
 SCALE_LIMITS = (0.6, 1.6)  # a scale outside is not a vehicle the model describes: clamped
 
 
@@ -47,14 +53,17 @@ class ThrustScale:
         self._prev_n = 0.0
         self.scale = 1.0
 
-    def push_thrust(self, thrust_n: float) -> None:
-        """The collective the motor model predicts over the coming interval (N)."""
-        self._prev_n = thrust_n
+    def push_thrust(self, thrust_n: float, cmd_spread: float) -> None:
+        """The collective the motor model predicts over the coming interval (N), and the spread of the
+        commands sent (max - min, fractions); a sample is left out unless the spread is below SPREAD_MAX."""
+        self._prev_n = thrust_n if cmd_spread < SPREAD_MAX else 0.0
 
-    def update(self, accel_z_m_s2: float, dt_s: float) -> float:
-        """The sample closing the interval of the last pushed thrust; returns the scale."""
+    def update(self, accel_z_m_s2: float, dt_s: float, rate_sq: float = 0.0, learn: bool = True) -> float:
+        """The sample closing the interval of the last pushed thrust, and its |w|^2 (rad^2/s^2); returns the
+        scale. ``learn`` False (on or near the ground) keeps the scale as it is."""
         t = self._prev_n
-        if not (t > THRUST_MIN_MG * self._weight_n) or not math.isfinite(accel_z_m_s2) or dt_s <= 0.0:
+        if (not learn or not (t > THRUST_MIN_MG * self._weight_n) or not math.isfinite(accel_z_m_s2) or dt_s <= 0.0
+                or not rate_sq < RATE_MAX_RAD_S * RATE_MAX_RAD_S):
             return self.scale
         if dt_s != self._dt_s:
             self._keep = math.exp(-dt_s / MEMORY_S)

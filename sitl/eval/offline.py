@@ -77,7 +77,8 @@ def run_offline(scn: Scenario, controller: str = "adrc", rate_hz: float | None =
     yaw0 = q_to_euler(q0)[2]
     level = q_from_euler(0.0, 0.0, yaw0)
     z_hold = sim.state.pos_ned_m[2]
-    sp = Setpoint(ref=RefKind.ATTITUDE, q_target=level, thrust=ThrustKind.ALTITUDE, z_sp_m=z_hold)
+    sp = Setpoint(ref=RefKind.ATTITUDE, q_target=level, thrust=ThrustKind.ALTITUDE, z_sp_m=z_hold,
+                  clear_of_ground=sf.start.airborne)
     man = sf.maneuver
     runner: FlipRunner | None = None
     flip_spec = man.flip_spec() if man.kind == "flip" else None
