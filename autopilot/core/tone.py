@@ -7,7 +7,8 @@ disturbance"). A tone, unlike broadband disturbance, can be predicted: once its 
 observer carries it as an internal model (autopilot/core/eso.py, the harmonic state) and the law cancels
 it where it will be when the rotors answer.
 
-Per axis, on zeta^/J (rad/s^2):
+Roll and pitch, the flip's axes, each on its zeta^/J (rad/s^2); yaw is not tracked (its torque is the rotors'
+drag, too slow to lead a tone with, and the tracker costs a tenth of a control step per axis):
 - a band-pass biquad over ADRC_TONE_FMIN..ADRC_TONE_FMAX removes the slow part (gravity offsets, the
   flip's gyroscopic term) and the rotor-synchronous vibration above;
 - a two-tap linear-prediction fit with exponential forgetting gives the frequency: any sinusoid obeys
@@ -59,13 +60,13 @@ class _Axis:
 
 
 class ToneTracker:
-    """Three independent trackers (roll, pitch, yaw); ``update`` returns the tones in rad/s (0: none)."""
+    """Independent trackers for roll and pitch; ``update`` returns the tones in rad/s (0: none; yaw always 0)."""
 
     __slots__ = ("cfg", "_axes", "_dt_s", "_bp", "_a", "_a_dev", "_w_lo", "_w_hi", "tones_rad_s")
 
     def __init__(self, cfg: ToneConfig) -> None:
         self.cfg = cfg
-        self._axes = (_Axis(), _Axis(), _Axis())
+        self._axes = (_Axis(), _Axis())
         self._dt_s = -1.0
         self._bp = (0.0, 0.0, 0.0, 0.0)
         self._a = self._a_dev = 0.0
@@ -73,7 +74,7 @@ class ToneTracker:
         self.tones_rad_s = (0.0, 0.0, 0.0)
 
     def reset(self) -> None:
-        self._axes = (_Axis(), _Axis(), _Axis())
+        self._axes = (_Axis(), _Axis())
         self.tones_rad_s = (0.0, 0.0, 0.0)
 
     def _retune(self, dt_s: float) -> None:
@@ -101,7 +102,7 @@ class ToneTracker:
         b0, a1, a2, _ = self._bp
         a, a_dev = self._a, self._a_dev
         amin2 = self.cfg.amp_min_rad_s2 ** 2
-        out = [0.0, 0.0, 0.0]
+        out = [0.0, 0.0]
         for i, s in enumerate(self._axes):
             x = zeta_per_j[i]
             if not math.isfinite(x):
@@ -123,17 +124,21 @@ class ToneTracker:
             s.w_mean += a_dev * (w - s.w_mean)
             s.w_dev += a_dev * (abs(w - s.w_mean) - s.w_dev)
             wm = s.w_mean
+            inside = self._w_lo <= wm <= self._w_hi
+            was = s.locked
+            if not (inside and s.syy >= (0.25 if was else 1.0) * amin2
+                    and s.w_dev <= (2.0 if was else 1.0) * LOCK_SPREAD * wm):
+                s.locked = False
+                continue
+            # Amplitude^2 now, against RMS^2: a sinusoid's is twice. Only a lock, or one about to be, needs it.
             sq = 2.0 * math.sin(wm * dt_s)
             env2 = y1 * y1 + ((y - y2) / sq) ** 2 if sq > 1e-6 else 0.0
-            # Amplitude^2 against RMS^2: a sinusoid's is twice.
-            s.quiet_s = 0.0 if env2 >= 0.5 * amin2 else s.quiet_s + dt_s
-            inside = self._w_lo <= wm <= self._w_hi
-            if s.locked:
-                s.locked = (inside and s.syy >= 0.25 * amin2 and s.w_dev <= 2.0 * LOCK_SPREAD * wm
-                            and s.quiet_s < QUIET_S)
+            if was:
+                s.quiet_s = 0.0 if env2 >= 0.5 * amin2 else s.quiet_s + dt_s
+                s.locked = s.quiet_s < QUIET_S
             else:
-                s.locked = inside and s.syy >= amin2 and env2 >= 2.0 * amin2 and s.w_dev <= LOCK_SPREAD * wm
+                s.locked, s.quiet_s = env2 >= 2.0 * amin2, 0.0
             if s.locked:
                 out[i] = ROUND_RAD_S * round(wm / ROUND_RAD_S)
-        self.tones_rad_s = (out[0], out[1], out[2])
+        self.tones_rad_s = (out[0], out[1], 0.0)
         return self.tones_rad_s
