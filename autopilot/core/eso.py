@@ -265,16 +265,16 @@ class Eso:
         w_new, z_c = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         u = [self._tau_input[i] * self._inv_j[i] for i in range(3)]
         for i in range(3):
-            m = models[i]
+            a01, a02, a03, a12, a13, a22, a23, a32, a33, l1, l2, l3, l4, k_d, k_dd = models[i]  # unpacked: cheaper
             z, zd, zdd = zs[i], zds[i], zdds[i]
-            pw = self.rate_hat[i] + dt_s * u[i] + m.a01 * z + m.a02 * zd + m.a03 * zdd
+            pw = self.rate_hat[i] + dt_s * u[i] + a01 * z + a02 * zd + a03 * zdd
             e = meas[i] - pw
-            nz = z + m.a12 * zd + m.a13 * zdd + m.l2 * e
-            nzd = m.a22 * zd + m.a23 * zdd + m.l3 * e
-            nzdd = m.a32 * zd + m.a33 * zdd + m.l4 * e
-            w_new[i] = pw + m.l1 * e
+            nz = z + a12 * zd + a13 * zdd + l2 * e
+            nzd = a22 * zd + a23 * zdd + l3 * e
+            nzdd = a32 * zd + a33 * zdd + l4 * e
+            w_new[i] = pw + l1 * e
             zs[i], zds[i], zdds[i] = nz, nzd, nzdd
-            z_c[i] = nz + m.k_d * nzd + m.k_dd * nzdd
+            z_c[i] = nz + k_d * nzd + k_dd * nzdd
         if not math.isfinite(sum(w_new) + sum(z_c) + sum(zdds)):
             self.reset(meas if math.isfinite(sum(meas)) else ZERO3)
             return self.zeta_for_control_nm()
