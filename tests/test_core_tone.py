@@ -60,7 +60,9 @@ def test_a_non_finite_sample_restarts_that_axis_only():
     for k in range(int(1.5 / DT_S)):
         s = 20.0 * math.sin(50.0 * k * DT_S)
         tr.update((s, s, 0.0), DT_S)
-    out = tr.update((math.nan, 20.0 * math.sin(50.0 * 1.5), 0.0), DT_S)
+    for k in range(2):  # the tracker takes samples in pairs: a pair with the NaN in it
+        t = 1.5 + k * DT_S
+        out = tr.update((math.nan, 20.0 * math.sin(50.0 * t), 0.0), DT_S)
     assert out[0] == 0.0 and abs(out[1] - 50.0) <= 2.0
 
 

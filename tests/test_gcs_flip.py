@@ -27,7 +27,7 @@ from sitl.eval.flight_report import load_csv
 import harness
 
 GCS_TIMEOUT_S = 120.0
-SIM_DURATION_S = 150.0  # fixed simulated length for the byte-identity runs: the flow needs ~50 s
+SIM_DURATION_S = 90.0  # fixed simulated length for the byte-identity runs: the flow disarmed at 28 s (armed at 9 s)
 FAST_RATE_RAD_S = 2.0  # |w| above this on the flip axis marks the rotation
 ELEVATION_MARGIN_S = 1.0  # the climb before the rotation belongs to the flip window
 RECOVERY_S = 2.0  # ... and so does the recovery after it

@@ -22,7 +22,8 @@ drag, too slow to lead a tone with, and the tracker costs a tenth of a control s
   Unlocking needs half the amplitude over the memory, twice the spread, or QUIET_S below half the
   amplitude now (eq 12's envelope passes through zero every 0.63 s), so the observer does not toggle.
 
-The output is per axis the tone's frequency, rounded to ROUND_RAD_S (the observer caches its gains per
+The tracker runs on pairs of samples (their mean, every other call): a 12 Hz tone is 20 such samples a period,
+and the tracker's cost halves. The output is per axis the tone's frequency, rounded to ROUND_RAD_S (the observer caches its gains per
 frequency), or 0 with no tone locked. Pure: no I/O, dt from the caller.
 """
 
@@ -62,7 +63,7 @@ class _Axis:
 class ToneTracker:
     """Independent trackers for roll and pitch; ``update`` returns the tones in rad/s (0: none; yaw always 0)."""
 
-    __slots__ = ("cfg", "_axes", "_dt_s", "_bp", "_a", "_a_dev", "_w_lo", "_w_hi", "tones_rad_s")
+    __slots__ = ("cfg", "_axes", "_dt_s", "_bp", "_a", "_a_dev", "_w_lo", "_w_hi", "tones_rad_s", "_held")
 
     def __init__(self, cfg: ToneConfig) -> None:
         self.cfg = cfg
@@ -72,10 +73,12 @@ class ToneTracker:
         self._a = self._a_dev = 0.0
         self._w_lo = self._w_hi = 0.0
         self.tones_rad_s = (0.0, 0.0, 0.0)
+        self._held: tuple[float, float] | None = None  # the first of a pair (roll, pitch), or None
 
     def reset(self) -> None:
         self._axes = (_Axis(), _Axis())
         self.tones_rad_s = (0.0, 0.0, 0.0)
+        self._held = None
 
     def _retune(self, dt_s: float) -> None:
         c = self.cfg
@@ -97,6 +100,13 @@ class ToneTracker:
         """One sample of zeta^/J per axis (rad/s^2); returns the locked tones (rad/s, 0: none)."""
         if not self.cfg.enabled or dt_s <= 0.0:
             return self.tones_rad_s
+        held = self._held
+        if held is None:
+            self._held = (zeta_per_j[0], zeta_per_j[1])
+            return self.tones_rad_s
+        self._held = None
+        pair = (0.5 * (held[0] + zeta_per_j[0]), 0.5 * (held[1] + zeta_per_j[1]))
+        dt_s = 2.0 * dt_s  # the pair's period
         if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
         b0, a1, a2, _ = self._bp
@@ -104,7 +114,7 @@ class ToneTracker:
         amin2 = self.cfg.amp_min_rad_s2 ** 2
         out = [0.0, 0.0]
         for i, s in enumerate(self._axes):
-            x = zeta_per_j[i]
+            x = pair[i]
             if not math.isfinite(x):
                 s.clear()  # this axis starts over; the others keep their tones
                 continue
