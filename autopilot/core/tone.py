@@ -23,8 +23,8 @@ drag, too slow to lead a tone with, and the tracker costs a tenth of a control s
   amplitude now (eq 12's envelope passes through zero every 0.63 s), so the observer does not toggle.
 
 The tracker runs on pairs of samples (their mean, every other call): a 12 Hz tone is 20 such samples a period,
-and the tracker's cost halves. The output is per axis the tone's frequency, rounded to ROUND_RAD_S (the observer caches its gains per
-frequency), or 0 with no tone locked. Pure: no I/O, dt from the caller.
+and the tracker's cost halves. The output is per axis the tone's frequency, rounded to ROUND_RAD_S (the
+observer caches its gains per frequency), or 0 with no tone locked. Pure: no I/O, dt from the caller.
 """
 
 from __future__ import annotations
