@@ -97,9 +97,12 @@ def test_eq12s_1_5_n_m_disturbance_costs_adrc_at_most_the_issues_share_of_the_pi
     assert max(m.peak_rate_error_rad_s for m in adrc) < 2.5
 
 
-def test_the_inertia_model_30_percent_low_without_telemetry() -> None:
-    scn = scenario(SCENARIOS / "flip_inertia_minus30_realistic.yaml", telemetry=False)
-    assert rms(flights(scn)) <= 0.7 * rms(flights(scn, "pid"))
+@pytest.mark.parametrize("telemetry, ratio", [(False, 0.7), (True, 0.5)])
+def test_the_inertia_model_30_percent_low(telemetry: bool, ratio: float) -> None:
+    """With ESC telemetry the flip's first ramp teaches ADRC the inertia (autopilot/core/inertia_estimate.py):
+    medians 0.28 against the PID's 0.63 (0.33 before it); without, 0.28 against 0.50, J as configured."""
+    scn = scenario(SCENARIOS / "flip_inertia_minus30_realistic.yaml", telemetry=telemetry)
+    assert rms(flights(scn)) <= ratio * rms(flights(scn, "pid"))
 
 
 def test_rotor_vibration_of_30_m_s2_on_the_accelerometer_leaves_the_vehicle_level_after_the_flip() -> None:

@@ -107,17 +107,6 @@ class Eso:
     def gains(self) -> EsoGains:
         return self._gains
 
-    @property
-    def observer_gains(self) -> tuple[float, ...]:
-        """The gains in use (``observer_gains`` for the last dt stepped; zeros before the first step)."""
-        return self._l
-
-    @property
-    def zeta_dot_hat_nm_s(self) -> Vec3:
-        j = self._inertia
-        z = self._zds
-        return (z[0] * j[0], z[1] * j[1], z[2] * j[2])
-
     def zeta_for_control_nm(self) -> Vec3:
         """The disturbance to cancel over the coming interval (predicted with order 3)."""
         j = self._inertia
@@ -150,11 +139,29 @@ class Eso:
         self._models = None
         self._tau_input = ZERO3
 
+    def set_inertia(self, inertia_kg_m2: Vec3) -> None:
+        """A new J model (autopilot/core/inertia_estimate.py) at a step boundary: z = w_dot - tau / J is
+        re-expressed for the new J with the torque in, so the rate and acceleration estimates carry over."""
+        old, t = self._inv_j, self._tau_input
+        inv = (1.0 / inertia_kg_m2[0], 1.0 / inertia_kg_m2[1], 1.0 / inertia_kg_m2[2])
+        zs = self._zs
+        for i in range(3):
+            zs[i] += t[i] * (old[i] - inv[i])
+        self._inertia, self._inv_j = inertia_kg_m2, inv
+        self.zeta_hat_nm = (zs[0] * inertia_kg_m2[0], zs[1] * inertia_kg_m2[1], zs[2] * inertia_kg_m2[2])
+
     @property
     def zeta_hat_rad_s2(self) -> Vec3:
         """zeta^ / J per axis."""
         z = self._zs
         return (z[0], z[1], z[2])
+
+    @property
+    def zeta_slow_rad_s2(self) -> Vec3:
+        """zeta^ / J without a locked tone's sinusoid o = -zdd / w^2 (eso_tone): what is left is slow."""
+        z, zdd, w = self._zs, self._zdds, self._tones
+        s = [z[i] + zdd[i] / (w[i] * w[i]) if w[i] > 0.0 else z[i] for i in range(3)]
+        return (s[0], s[1], s[2])
 
     @property
     def tones_rad_s(self) -> Vec3:

@@ -248,8 +248,8 @@ class FlightCore:
                 self.motors.set_config(dataclasses.replace(self.motor_config, tau_s=lag_est.lag_s))
         # One RateInput per core, refilled: the controllers read it during update and keep no reference.
         ri = self._rate_input
-        ri.q, ri.rate_rad_s, ri.q_d, ri.rate_d_rad_s, ri.rate_d_dot_rad_s2 = (q, g_f, ref.q_d, ref.rate_d_rad_s,
-                                                                             ref.rate_d_dot_rad_s2)
+        ri.q, ri.rate_rad_s, ri.q_d, ri.rate_d_rad_s, ri.rate_d_dot_rad_s2, ri.torque_measured = (
+            q, g_f, ref.q_d, ref.rate_d_rad_s, ref.rate_d_dot_rad_s2, rotors is not None)
         torque = self.controller.update(ri, dt_s)
         z_m, vz_m_s = est.z_m, est.vz_m_s
         kind = sp.thrust

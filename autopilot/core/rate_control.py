@@ -14,8 +14,9 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from autopilot.core.adrc import AdrcGains, adrc_torque
-from autopilot.core.eso import Eso, EsoGains
+from autopilot.core.eso import NO_TONES, Eso, EsoGains
 from autopilot.core.frames import Quat, Vec3
+from autopilot.core.inertia_estimate import InertiaEstimate
 from autopilot.core.tone import ToneConfig, ToneTracker
 
 
@@ -26,6 +27,9 @@ class RateInput:
     q_d: Quat  # desired attitude from the reference generator
     rate_d_rad_s: Vec3  # w_d, desired body rate
     rate_d_dot_rad_s2: Vec3  # w_d_dot
+    # The observer's torque input comes from measured rotor speeds (ESC telemetry), not the motor model alone:
+    # only then is what zeta^ keeps of w_d_dot the inertia's (autopilot/core/inertia_estimate.py).
+    torque_measured: bool = False
 
 
 class RateController(Protocol):
@@ -50,11 +54,14 @@ class AdrcRateController:
     """The paper's controller: ESO estimate of zeta, then the bounded law; a tone found in zeta^
     (autopilot/core/tone.py) becomes the observer's internal model."""
 
-    __slots__ = ("inertia_kg_m2", "torque_max_nm", "gains", "eso", "tone")
+    __slots__ = ("inertia_kg_m2", "torque_max_nm", "gains", "eso", "tone", "inertia_est")
 
     def __init__(self, inertia_kg_m2: Vec3, torque_max_nm: Vec3, gains: AdrcGains, eso_gains: EsoGains,
-                 tone: ToneConfig | None = None) -> None:
+                 tone: ToneConfig | None = None, inertia_lag_s: float | None = None) -> None:
         self.inertia_kg_m2 = inertia_kg_m2
+        # inertia_lag_s: learn J in flight (autopilot/core/inertia_estimate.py), its regressor w_d_dot delayed
+        # by this much; None: fly the configured J.
+        self.inertia_est = InertiaEstimate(inertia_kg_m2, inertia_lag_s) if inertia_lag_s is not None else None
         self.torque_max_nm = torque_max_nm
         self.gains = gains
         self.eso = Eso(inertia_kg_m2, eso_gains)
@@ -68,9 +75,20 @@ class AdrcRateController:
     def rate_hat_rad_s(self) -> Vec3 | None:
         return self.eso.rate_hat
 
-    def set_gains(self, gains: AdrcGains, eso_gains: EsoGains, tone: ToneConfig | None = None) -> None:
-        """New law, observer and tone-tracker settings at a step boundary, keeping the observer's estimates."""
+    def set_gains(self, gains: AdrcGains, eso_gains: EsoGains, tone: ToneConfig | None = None,
+                  inertia_lag_s: float | None = None) -> None:
+        """New law, observer, tone-tracker and inertia-estimate settings at a step boundary, keeping the
+        observer's estimates and what the inertia estimate has learnt while it stays on."""
         self.gains = gains
+        est = self.inertia_est
+        if inertia_lag_s is None and est is not None:  # off: back to the configured J
+            self.inertia_est = None
+            self.inertia_kg_m2 = est.j0
+            self.eso.set_inertia(est.j0)
+        elif inertia_lag_s is not None and est is None:
+            self.inertia_est = InertiaEstimate(self.inertia_kg_m2, inertia_lag_s)
+        elif inertia_lag_s is not None and est is not None:
+            est.set_lag(inertia_lag_s)
         self.eso.set_gains(eso_gains)
         if tone is None or not tone.enabled or eso_gains.order != 3:
             self.tone = None
@@ -80,6 +98,14 @@ class AdrcRateController:
 
     def update(self, inp: RateInput, dt_s: float) -> Vec3:
         eso = self.eso
+        est = self.inertia_est
+        if est is not None and inp.torque_measured:
+            # From the last step's zeta^, before this one: the observer then steps on the new J throughout.
+            z = eso.zeta_hat_rad_s2 if eso.tones_rad_s == NO_TONES else eso.zeta_slow_rad_s2
+            j = est.update(z, inp.rate_d_dot_rad_s2, dt_s)
+            if j is not None:
+                eso.set_inertia(j)
+                self.inertia_kg_m2 = j
         zeta = eso.update(inp.rate_rad_s, dt_s)
         if self.tone is not None:
             tones = self.tone.update(eso.zeta_hat_rad_s2, dt_s)
@@ -97,3 +123,5 @@ class AdrcRateController:
         self.eso.reset(rate_rad_s)
         if self.tone is not None:
             self.tone.reset()
+        if self.inertia_est is not None:
+            self.inertia_est.reset()

@@ -45,7 +45,7 @@ def controller_config(reg: ParamRegistry, base: ControllerConfig) -> ControllerC
         if int(g("MOT_LEAD_EN")) else None, motor_lead_gain_max=float(g("MOT_LEAD_GMAX")),
         estimate_lag=bool(int(g("ADRC_LAG_EST"))), tone_enabled=bool(int(g("ADRC_TONE_EN"))),
         tone_f_min_hz=float(g("ADRC_TONE_FMIN")), tone_f_max_hz=float(g("ADRC_TONE_FMAX")),
-        tone_amp_min_rad_s2=float(g("ADRC_TONE_AMIN")))
+        tone_amp_min_rad_s2=float(g("ADRC_TONE_AMIN")), inertia_est=bool(int(g("ADRC_J_EST"))))
 
     def axes(fmt: str, names: tuple[str, ...] = _AXES) -> tuple[float, float, float]:
         a, b, c = (float(g(fmt.format(n))) for n in names)
@@ -111,7 +111,7 @@ def retune(core: FlightCore, cfg: ControllerConfig, kind: str) -> bool:
     ctrl = core.controller
     if kind == "adrc" and isinstance(ctrl, AdrcRateController):
         ctrl.set_gains(build.adrc_gains(cfg.adrc), build.eso_gains(cfg.adrc, cfg.gyro_filter, cfg.rate_hz),
-                       build.tone_config(cfg.adrc))
+                       build.tone_config(cfg.adrc), build.inertia_lag_s(cfg.adrc))
     elif kind == "pid" and isinstance(ctrl, PidRateController):
         ctrl.set_gains(cfg.pid)
     else:

@@ -62,11 +62,17 @@ def motor_model_config(a: AdrcConfig, model: Vehicle, rate_hz: float) -> MotorMo
                             a.motor_lead_gain_max)
 
 
+def inertia_lag_s(a: AdrcConfig) -> float | None:
+    """The in-flight inertia estimate's regressor delay, the modelled rotor lag; None: the estimate is off."""
+    return a.motor_tau_s if a.inertia_est else None
+
+
 def make_rate_controller(kind: str, model: Vehicle, cfg: ControllerConfig) -> RateController:
     torque_max = model.torque_bounds_nm()
     if kind == "adrc":
         return AdrcRateController(model.inertia_kg_m2, torque_max, adrc_gains(cfg.adrc),
-                                  eso_gains(cfg.adrc, cfg.gyro_filter, cfg.rate_hz), tone_config(cfg.adrc))
+                                  eso_gains(cfg.adrc, cfg.gyro_filter, cfg.rate_hz), tone_config(cfg.adrc),
+                                  inertia_lag_s(cfg.adrc))
     if kind == "pid":
         return PidRateController(model.inertia_kg_m2, torque_max, cfg.pid)
     raise ValueError(f"unknown controller {kind!r} (adrc or pid)")

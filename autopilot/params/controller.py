@@ -46,6 +46,7 @@ class AdrcConfig:
     tone_f_min_hz: float = field_of(_A["tone_f_min_hz"])
     tone_f_max_hz: float = field_of(_A["tone_f_max_hz"])
     tone_amp_min_rad_s2: float = field_of(_A["tone_amp_min_rad_s2"])
+    inertia_est: bool = field_of(_A["inertia_est"])
 
 
 @dataclass(frozen=True)

@@ -8,9 +8,8 @@ This is the only module in the project where a default value or a bound is writt
   YAML and the MAVLink parameter cannot disagree.
 - The onboard flip's defaults are the double flip of the paper's sec 4.2 (``core.flip.DOUBLE_FLIP``, the
   paper's data kept with the paper's block).
-- The few tunables with no parameter (yet): estimator gates, altitude-hold limits, the yaw-share filter
-  scale, the commander's timers; same metadata, not on the wire.
-The core's classes carry no defaults: ``autopilot.params.build`` makes them from these.
+- Tunables with no parameter (yet: estimator gates, altitude-hold limits, the yaw-share filter scale, the
+  commander's timers): same metadata, not on the wire. The core's classes carry no defaults (``params.build``).
 
 Order of ``PARAM_DEFS`` is the MAVLink param_index order: append new entries rather than reorder, so a
 GCS's cached index stays meaningful. Rate-loop gains (MC_*RATE_*) are NOT PX4's normalised gains: they are
@@ -119,12 +118,13 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("IMU_GYRO_DNF_MIN", 100.0, 0.0, 200.0, "Hz", "Rotor-speed notches off below this frequency"),
     # Logging (autopilot/daemon/ulog_recorder.py), PX4's name and its first two meanings
     _i("SDLOG_MODE", 0, -1, 0, "ULog: -1 off, 0 a file per arming until disarm (set in flight: ends / starts a file)"),
-    # Periodic disturbance (autopilot/core/tone.py) and thrust effectiveness (autopilot/core/thrust_scale.py)
+    # Periodic disturbance (core/tone.py), thrust effectiveness (core/thrust_scale.py), inertia (inertia_estimate)
     _i("ADRC_TONE_EN", 1, 0, 1, "1: a periodic disturbance found in zeta^ becomes the ESO's internal model"),
     _f("ADRC_TONE_FMIN", 2.0, 0.5, 100.0, "Hz", "Tone tracker: lowest disturbance frequency modelled"),
     _f("ADRC_TONE_FMAX", 12.0, 1.0, 200.0, "Hz", "Tone tracker: highest disturbance frequency modelled"),
     _f("ADRC_TONE_AMIN", 2.0, 0.0, 1000.0, "rad/s^2", "Tone tracker: band-passed RMS of zeta^/J to lock a tone"),
     _i("MPC_USE_HTE", 1, 0, 1, "1: scale the collective by the thrust effectiveness measured in flight"),
+    _i("ADRC_J_EST", 1, 0, 1, "1: learn roll and pitch inertia in flight from zeta^ (with ESC telemetry)"),
 )
 
 _BY_NAME = {d.name: d for d in PARAM_DEFS}
@@ -160,6 +160,7 @@ ADRC_FIELDS: dict[str, FieldSpec] = {
     "tone_f_min_hz": _fs("ADRC_TONE_FMIN"),
     "tone_f_max_hz": _fs("ADRC_TONE_FMAX"),
     "tone_amp_min_rad_s2": _fs("ADRC_TONE_AMIN"),
+    "inertia_est": FieldSpec(True, doc="learn roll and pitch inertia in flight (ADRC_J_EST)"),
 }
 GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     "cutoff_hz": _fs("IMU_GYRO_CUTOFF"),
@@ -171,8 +172,7 @@ GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     "rpm_bw_hz": _fs("IMU_GYRO_DNF_BW"),
     "rpm_min_hz": _fs("IMU_GYRO_DNF_MIN"),
 }
-# The PID baseline's own gyro filter: none by default, its best on the realistic vehicle (paper flip RMS 0.24 rad/s,
-# 0.43 at an 80 Hz low-pass, 0.69 at 40 Hz): D = 0 and P pass little vibration, and a filter's lag costs more.
+# The PID's own gyro filter: none, its best (paper flip RMS 0.24 rad/s; 0.43 at 80 Hz, 0.69 at 40 Hz; D = 0).
 PID_GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     **GYRO_FILTER_FIELDS,
     "cutoff_hz": FieldSpec(0.0, 0.0, 1000.0, "Hz", "the PID baseline's gyro low-pass cutoff; 0 = none"),
