@@ -43,7 +43,8 @@ def fly(j_true_scale: float, seconds: float = 1.5, noise_rad_s2: float = 0.0, to
         j_model = est.j_hat[1]
         z = (1.0 - J0[1] * j_true_scale / j_model) * accel + noise_rad_s2 * rng.gauss(0.0, 1.0) \
             + tone_rad_s2 * math.cos(50.0 * t)
-        est.update((0.0, z, 0.0), (0.0, wdd, 0.0), DT_S)
+        if est.update((0.0, wdd, 0.0), DT_S):
+            est.learn((0.0, z, 0.0))
     return est
 
 
@@ -64,20 +65,27 @@ def test_noise_and_the_paper_disturbances_tone_move_it_little() -> None:
 
 
 def test_hover_teaches_nothing_and_keeps_what_a_flip_taught() -> None:
-    est = InertiaEstimate(J0, LAG_S)
+    est = fly(1.3)
+    taught = est.j_hat
+    assert taught[1] > 1.2 * J0[1]
     rng = random.Random(4)
     for _ in range(5000):  # 10 s of hover: small w_d_dot, a noisy z
-        assert est.update((rng.gauss(0, 30.0), rng.gauss(0, 30.0), 0.0), (rng.gauss(0, 2.0), 0.0, 0.0), DT_S) is None
-    assert est.j_hat == J0
+        if est.update((rng.gauss(0, 2.0), rng.gauss(0, 2.0), 0.0), DT_S):
+            est.learn((rng.gauss(0, 30.0), rng.gauss(0, 30.0), 0.0))
+    assert est.j_hat == taught
 
 
 def test_non_finite_input_and_absurd_mismatch_are_refused_or_clamped() -> None:
     est = InertiaEstimate(J0, LAG_S)
+    informative = 0
     for _ in range(200):
-        est.update((math.nan, math.inf, 0.0), (200.0, 200.0, 0.0), DT_S)
-    assert est.j_hat == J0
+        if est.update((200.0, 200.0, 0.0), DT_S):
+            informative += 1
+            est.learn((math.nan, math.inf, 0.0))
+    assert informative > 190 and est.j_hat == J0
     for _ in range(2000):  # z says J is 100x the model: clamped to the limit
-        est.update((0.0, -99.0 * 200.0, 0.0), (0.0, 200.0, 0.0), DT_S)
+        est.update((0.0, 200.0, 0.0), DT_S)
+        est.learn((0.0, -99.0 * 200.0, 0.0))
     assert est.j_hat[1] == pytest.approx(LIMITS[1] * J0[1])
 
 

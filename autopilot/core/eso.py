@@ -1,10 +1,9 @@
 """Extended State Observer for the body rates and the total disturbance (paper eq 8).
 
-Per axis the model is J w_dot = tau + zeta with zeta, the total disturbance
-(-w x Jw + G_a + xi, N m), as an extended state. The paper's printed gains
-are garbled (paper-notes "ESO"); this is a discrete observer with all poles
-at p = exp(-w_o dt), in predictor-corrector (current estimator) form on the
-exact zero-order-hold model. Second order (paper eq 8):
+Per axis the model is J w_dot = tau + zeta with zeta, the total disturbance (-w x Jw + G_a + xi, N m), as an
+extended state. The paper's printed gains are garbled (paper-notes "ESO"); this is a discrete observer with all
+poles at p = exp(-w_o dt), in predictor-corrector (current estimator) form on the exact zero-order-hold model.
+Second order (paper eq 8):
 
     predict:  w-   = w^ + dt (tau/J + zeta^/J),   zeta- = zeta^
     correct:  e = w_meas - w-;  w^ = w- + L1 e;  zeta^ = zeta- + L2 e
@@ -13,18 +12,14 @@ exact zero-order-hold model. Second order (paper eq 8):
 Its error dynamics have the pole at z = p for any w_o dt, so unlike forward Euler (unstable for
 w_o dt > 2) it stays stable far above w_o dt = 1.
 
-Third order (optional, ``order=3``) adds zeta_dot as a state (a GPI-style
-extension; the paper's eq 10 carries a zeta^_dot term, and its "third-order
-Hurwitz polynomial"). It tracks the paper's 50 rad/s disturbance with less
-lag, and lets the law use the disturbance predicted at the middle of the
-interval the torque will act over, zeta^ + zeta^_dot * horizon, instead of
-the estimate one sample old. Gains come from Ackermann's formula on the
-scaled model (zeta / J in rad/s^2, so one gain set serves all axes),
-computed only when dt changes.
+Third order (optional, ``order=3``) adds zeta_dot as a state (a GPI-style extension; the paper's eq 10 carries a
+zeta^_dot term, and its "third-order Hurwitz polynomial"). It tracks the paper's 50 rad/s disturbance with less
+lag, and lets the law use the disturbance predicted at the middle of the interval the torque will act over,
+zeta^ + zeta^_dot * horizon, instead of the estimate one sample old. Gains come from Ackermann's formula on the
+scaled model (zeta / J in rad/s^2, so one gain set serves all axes), computed only when dt changes.
 
-The observer must be fed the torque that will act over each coming interval (after allocation,
-through the motor-lag and delay model in autopilot/core/motor_model.py), never the unsaturated
-command: otherwise it winds up (paper-notes).
+The observer must be fed the torque that will act over each coming interval (after allocation, through the
+motor-lag and delay model in autopilot/core/motor_model.py), never the unsaturated command: it winds up otherwise.
 
 An axis on which autopilot/core/tone.py has locked a periodic disturbance runs a fourth,
 harmonic state instead (autopilot/core/eso_tone.py) until the tone goes.
@@ -84,8 +79,8 @@ class Eso:
         self._inv_j = (1.0 / inertia_kg_m2[0], 1.0 / inertia_kg_m2[1], 1.0 / inertia_kg_m2[2])
         self._gains = gains
         self._dt_s = -1.0
-        # Gains per dt seen: a lossy link alternates between one and two sample periods, and
-        # Ackermann's formula (numpy) costs ~60 us, thirty control steps' worth of arithmetic.
+        # Gains per dt seen: a lossy link alternates between one and two sample periods, and Ackermann's formula
+        # (numpy) costs ~60 us, thirty control steps' worth of arithmetic.
         self._gain_cache: dict[float, tuple[float, ...]] = {}
         self._l: tuple[float, ...] = (0.0, 0.0, 0.0)
         self._horizon_s = 0.0
@@ -107,11 +102,19 @@ class Eso:
     def gains(self) -> EsoGains:
         return self._gains
 
+    @property
+    def observer_gains(self) -> tuple[float, ...]:
+        """The gains in use (``observer_gains`` for the last dt stepped; zeros before the first step)."""
+        return self._l
+
+    @property
+    def zeta_dot_hat_nm_s(self) -> Vec3:
+        j, z = self._inertia, self._zds
+        return (z[0] * j[0], z[1] * j[1], z[2] * j[2])
+
     def zeta_for_control_nm(self) -> Vec3:
         """The disturbance to cancel over the coming interval (predicted with order 3)."""
-        j = self._inertia
-        h = self._horizon_s
-        z, zd = self._zs, self._zds
+        j, h, z, zd = self._inertia, self._horizon_s, self._zs, self._zds
         return ((z[0] + h * zd[0]) * j[0], (z[1] + h * zd[1]) * j[1], (z[2] + h * zd[2]) * j[2])
 
     def set_gains(self, gains: EsoGains) -> None:
@@ -142,17 +145,15 @@ class Eso:
     def set_inertia(self, inertia_kg_m2: Vec3) -> None:
         """A new J model (autopilot/core/inertia_estimate.py) at a step boundary: z = w_dot - tau / J is
         re-expressed for the new J with the torque in, so the rate and acceleration estimates carry over."""
-        old, t = self._inv_j, self._tau_input
+        old, t, zs = self._inv_j, self._tau_input, self._zs
         inv = (1.0 / inertia_kg_m2[0], 1.0 / inertia_kg_m2[1], 1.0 / inertia_kg_m2[2])
-        zs = self._zs
         for i in range(3):
             zs[i] += t[i] * (old[i] - inv[i])
         self._inertia, self._inv_j = inertia_kg_m2, inv
         self.zeta_hat_nm = (zs[0] * inertia_kg_m2[0], zs[1] * inertia_kg_m2[1], zs[2] * inertia_kg_m2[2])
 
     @property
-    def zeta_hat_rad_s2(self) -> Vec3:
-        """zeta^ / J per axis."""
+    def zeta_hat_rad_s2(self) -> Vec3:  # zeta^ / J per axis
         z = self._zs
         return (z[0], z[1], z[2])
 

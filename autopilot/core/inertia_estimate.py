@@ -59,8 +59,9 @@ class InertiaEstimate:
         """Forget the reference's state (arming), keep what was learnt: J does not change on the ground."""
         self._x = [0.0, 0.0]
 
-    def update(self, z_rad_s2: Vec3, rate_d_dot_rad_s2: Vec3, dt_s: float) -> Vec3 | None:
-        """One step; returns the new J^ when it has moved by ``CHANGE`` since last handed on, else None."""
+    def update(self, rate_d_dot_rad_s2: Vec3, dt_s: float) -> bool:
+        """Step the regressor x; True when this sample is informative on an axis, and ``learn`` should take it
+        (split so the observer's z is read only then: at hover this is all the estimate costs)."""
         if dt_s != self._dt_s:
             self._dt_s = dt_s
             self._alpha_tau = 1.0 - math.exp(-dt_s / self._lag_s) if self._lag_s > 0.0 else 1.0
@@ -69,15 +70,16 @@ class InertiaEstimate:
         a = self._alpha_tau
         x0 = x[0] = x[0] + a * (rate_d_dot_rad_s2[0] - x[0])
         x1 = x[1] = x[1] + a * (rate_d_dot_rad_s2[1] - x[1])
-        informative = False
+        return x0 * x0 > X_MIN * X_MIN or x1 * x1 > X_MIN * X_MIN
+
+    def learn(self, z_rad_s2: Vec3) -> Vec3 | None:
+        """Take the observer's z for an informative sample; returns the new J^ when it has moved by ``CHANGE``
+        since last handed on, else None."""
+        dt_s, (x0, x1) = self._dt_s, self._x
         if x0 * x0 > X_MIN * X_MIN:  # unchained compares: CPython 3.11 specialises only those
             self._learn(0, x0, z_rad_s2[0], dt_s)
-            informative = True
         if x1 * x1 > X_MIN * X_MIN:
             self._learn(1, x1, z_rad_s2[1], dt_s)
-            informative = True
-        if not informative:
-            return None
         lo, hi = LIMITS
         j0, g = self.j0, self._given
         jx = min(max(self._sxy[0] / self._sxx[0], lo * j0[0]), hi * j0[0])

@@ -99,10 +99,9 @@ class AdrcRateController:
     def update(self, inp: RateInput, dt_s: float) -> Vec3:
         eso = self.eso
         est = self.inertia_est
-        if est is not None and inp.torque_measured:
+        if est is not None and inp.torque_measured and est.update(inp.rate_d_dot_rad_s2, dt_s):
             # From the last step's zeta^, before this one: the observer then steps on the new J throughout.
-            z = eso.zeta_hat_rad_s2 if eso.tones_rad_s == NO_TONES else eso.zeta_slow_rad_s2
-            j = est.update(z, inp.rate_d_dot_rad_s2, dt_s)
+            j = est.learn(eso.zeta_hat_rad_s2 if eso.tones_rad_s == NO_TONES else eso.zeta_slow_rad_s2)
             if j is not None:
                 eso.set_inertia(j)
                 self.inertia_kg_m2 = j
