@@ -14,8 +14,10 @@ rotors' modelled lag (what the vehicle's own acceleration follows):
 
 The sums take only informative samples (|x| above ``X_MIN``: a flip's ramps, a hard stick input) and
 forget only when they take one, so a long hover keeps what the last flip taught. The prior P weighs as
-``PRIOR_S`` of a 130 rad/s^2 flip ramp; the eq 12 disturbance's 8 Hz averages out over the ramps.
-J^ stays within ``LIMITS`` of the configured J.
+``PRIOR_S`` of a 130 rad/s^2 flip ramp. A tone the observer has locked (autopilot/core/tone.py) is taken out
+of z by the caller; one it has not averages out over the ramps. J^ stays within ``LIMITS`` of the configured J.
+Learnt only while the observer's torque comes from measured rotor speeds (rate_control.RateInput): from the
+motor model alone, the model's lag error rides on w_d_dot too and would be learnt as J.
 """
 
 from __future__ import annotations
