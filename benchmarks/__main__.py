@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from benchmarks import bench_answer, bench_core, bench_link, bench_load, bench_ulog
+from benchmarks import bench_answer, bench_core, bench_link, bench_load, bench_ulog, instructions
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -25,6 +25,7 @@ def main(argv: list[str] | None = None) -> int:
         print(bench_core.format_rows(bench_answer.run(quick=args.quick)))
         return 0
     rows += bench_core.run(quick=args.quick)
+    rows += instructions.bench_rows(quick=args.quick)
     if not args.skip_udp:
         rows += bench_link.run(quick=args.quick)
         rows += bench_load.run(quick=args.quick)

@@ -4,8 +4,10 @@ Timing on this shared 2-core VM moves by 10-20 % with whatever else runs;
 the instruction count of the same work does not (about +-1 % run to run).
 It replays the steps of ``bench_core.bench_controller`` (a double flip
 through the core) in a child process twice, with ``--steps`` more steps the
-second time, and divides the difference. Needs valgrind on PATH; not part of
-``make bench``. ``python -m benchmarks.instructions [--steps N]``
+second time, and divides the difference. Needs valgrind on PATH.
+``python -m benchmarks.instructions [--steps N]``; ``make bench`` prints the
+realistic controller's count over 4000 steps beside issue 13's starting figure
+and budget (``bench_rows``), and leaves the row out without valgrind.
 
 ``--profiles`` counts the whole in-process loop instead (plant, sensors, core,
 record: ``run_offline``) on the paper's double flip on each vehicle profile
@@ -24,6 +26,7 @@ import shutil
 import subprocess
 import sys
 
+from benchmarks.bench_core import Row
 from sitl.paths import REPO
 
 WARMUP = 2000  # steps replayed in both runs: imports, recording and specialisation cancel out
@@ -90,6 +93,29 @@ def profile_counts() -> list[tuple[str, str, float]]:
     return out
 
 
+# Issue 13's starting point: the realistic controller's step at 4259e9f, before its filters and inputs. Its
+# budget is 1.25 x this (docs/speed.md has the counts since).
+ISSUE13_START_INSTRUCTIONS = 121_804
+ISSUE13_BUDGET = 1.25
+
+
+def step_count(realistic: bool, steps: int) -> float:
+    """Instructions per FlightCore.step over ``steps`` steps of the bench's double flip."""
+    script = CHILD.format(repo=str(REPO), total=WARMUP + steps, realistic=realistic)
+    return (_instructions(script, WARMUP + steps) - _instructions(script, WARMUP)) / steps
+
+
+def bench_rows(quick: bool = False) -> list[Row]:
+    """``make bench``'s row: the realistic controller's instructions per step beside issue 13's starting figure
+    (none without valgrind, or with --quick: two callgrind runs take about two minutes)."""
+    if quick or shutil.which("valgrind") is None:
+        return []
+    n = step_count(True, 4000) / 1000.0
+    start = ISSUE13_START_INSTRUCTIONS / 1000.0
+    return [Row("controller step instructions, realistic (callgrind)", n, n, "k instr",
+                f"<= {ISSUE13_BUDGET * start:.0f} k", f"x {n / start:.2f} of 4259e9f's {start:.1f} k")]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.instructions", description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=10000, help="steps counted (default 10000)")
@@ -108,12 +134,7 @@ def main(argv: list[str] | None = None) -> int:
             ratio = f"  x {n / per[(c, 'ideal')]:.3f} ideal" if p != "ideal" else ""
             print(f"in-process loop, paper flip, {p:9s} {c:4s}: {n:,.0f} instructions per step{ratio}")
         return 0
-    per = {}
-    for realistic in (False, True):
-        script = CHILD.format(repo=str(REPO), total=WARMUP + args.steps, realistic=realistic)
-        base = _instructions(script, WARMUP)
-        more = _instructions(script, WARMUP + args.steps)
-        per[realistic] = (more - base) / args.steps
+    per = {realistic: step_count(realistic, args.steps) for realistic in (False, True)}
     print(f"FlightCore.step: {per[False]:,.0f} instructions per step "
           f"(callgrind, {args.steps} steps of the bench's double flip, the idealised vehicle's controller)")
     print(f"FlightCore.step with the gyro filters and rotor speeds: {per[True]:,.0f} instructions per step "
