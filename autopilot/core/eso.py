@@ -143,8 +143,7 @@ class Eso:
         self._tau_input = ZERO3
 
     def set_inertia(self, inertia_kg_m2: Vec3) -> None:
-        """A new J model (autopilot/core/inertia_estimate.py) at a step boundary: z = w_dot - tau / J is
-        re-expressed for the new J with the torque in, so the rate and acceleration estimates carry over."""
+        """A new J (inertia_estimate.py) at a step boundary: z = w_dot - tau / J re-expressed, w_dot carried over."""
         old, t, zs = self._inv_j, self._tau_input, self._zs
         inv = (1.0 / inertia_kg_m2[0], 1.0 / inertia_kg_m2[1], 1.0 / inertia_kg_m2[2])
         for i in range(3):
@@ -161,8 +160,9 @@ class Eso:
     def zeta_slow_rad_s2(self) -> Vec3:
         """zeta^ / J without a locked tone's sinusoid o = -zdd / w^2 (eso_tone): what is left is slow."""
         z, zdd, w = self._zs, self._zdds, self._tones
-        s = [z[i] + zdd[i] / (w[i] * w[i]) if w[i] > 0.0 else z[i] for i in range(3)]
-        return (s[0], s[1], s[2])
+        if w == NO_TONES:
+            return (z[0], z[1], z[2])
+        return tuple(z[i] + zdd[i] / (w[i] * w[i]) if w[i] > 0.0 else z[i] for i in range(3))  # type: ignore[return-value]
 
     @property
     def tones_rad_s(self) -> Vec3:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from autopilot.core.adrc import AdrcGains, adrc_torque
-from autopilot.core.eso import NO_TONES, Eso, EsoGains
+from autopilot.core.eso import Eso, EsoGains
 from autopilot.core.frames import Quat, Vec3
 from autopilot.core.inertia_estimate import InertiaEstimate
 from autopilot.core.tone import ToneConfig, ToneTracker
@@ -101,7 +101,7 @@ class AdrcRateController:
         est = self.inertia_est
         if est is not None and inp.torque_measured and est.update(inp.rate_d_dot_rad_s2, dt_s):
             # From the last step's zeta^, before this one: the observer then steps on the new J throughout.
-            j = est.learn(eso.zeta_hat_rad_s2 if eso.tones_rad_s == NO_TONES else eso.zeta_slow_rad_s2)
+            j = est.learn(eso.zeta_slow_rad_s2)
             if j is not None:
                 eso.set_inertia(j)
                 self.inertia_kg_m2 = j
