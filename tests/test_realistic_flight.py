@@ -1,4 +1,4 @@
-"""Issue 13's acceptance on the realistic vehicle (config/vehicle.yaml), offline at 500 Hz, seeds 1-3.
+"""Issue 13's acceptance on the realistic vehicle (config/vehicle.yaml), offline at 500 Hz, seeds 1-3 (1-9: noise).
 
 ADRC with the shipped defaults (config/controller.yaml) on the paper's double flip, the controller told the
 nominal 25 ms rotor lag; ESC telemetry on or off per test. The flights are chaotic in their last bits, so
@@ -24,6 +24,9 @@ from sitl.eval.sweep import plant_at
 from sitl.paths import SCENARIOS
 
 SEEDS = (1, 2, 3)
+# Under 0.05 rad/s of gyro noise the RMS moves from seed to seed by as much as the ADRC-PID gap (with telemetry
+# 0.198-0.235 against 0.197-0.213 over seeds 1-15; medians of three seeds gave ratios 1.00-1.11): nine seeds.
+NOISE_SEEDS = tuple(range(1, 10))
 PAPER = SCENARIOS / "paper_double_flip_realistic.yaml"
 
 
@@ -34,8 +37,8 @@ def scenario(path=PAPER, telemetry: bool = True, **plant: float) -> Scenario:  #
     return scn
 
 
-def flights(scn: Scenario, controller: str = "adrc") -> list[Metrics]:
-    return [run_offline(scn, controller, seed=s, record=False).metrics for s in SEEDS]
+def flights(scn: Scenario, controller: str = "adrc", seeds: tuple[int, ...] = SEEDS) -> list[Metrics]:
+    return [run_offline(scn, controller, seed=s, record=False).metrics for s in seeds]
 
 
 def rms(ms: list[Metrics]) -> float:
@@ -78,11 +81,11 @@ def test_the_observer_told_of_no_lag_and_no_telemetry_flies_no_worse_than_the_pi
 
 @pytest.mark.parametrize("telemetry, ratio", [(False, 1.0), (True, 1.1)])
 def test_extra_gyro_noise_costs_adrc_no_more_than_the_pid(telemetry: bool, ratio: float) -> None:
-    """Without ESC telemetry ADRC beats the PID (0.22 against 0.27 rad/s); with it the two tie (0.22 against
-    0.21: the PID gains the rotor-lag fit as much), so the limit there is a tie's, 1.1."""
+    """Medians of nine seeds: without ESC telemetry ADRC beats the PID (0.22 against 0.27 rad/s); with it the two
+    tie (0.217 against 0.205: the PID gains the rotor-lag fit as much), so the limit there is a tie's, 1.1."""
     scn = scenario(telemetry=telemetry, noise__gyro_noise_rad_s=0.05)
-    adrc = flights(scn)
-    assert rms(adrc) <= ratio * rms(flights(scn, "pid"))
+    adrc = flights(scn, seeds=NOISE_SEEDS)
+    assert rms(adrc) <= ratio * rms(flights(scn, "pid", NOISE_SEEDS))
     assert max(m.altitude_lost_m for m in adrc) < 1.0
 
 
@@ -90,7 +93,7 @@ def test_extra_gyro_noise_costs_adrc_no_more_than_the_pid(telemetry: bool, ratio
 def test_eq12s_1_5_n_m_disturbance_costs_adrc_at_most_the_issues_share_of_the_pids_error(
         telemetry: bool, ratio: float) -> None:
     """eq 12 read in N m: an 8 Hz tone the observer models once the tracker locks it (autopilot/core/tone.py).
-    Medians 0.58 against the PID's 1.32 with telemetry, 0.64 against 1.35 without (0.44 and 0.47)."""
+    Medians 0.29 against the PID's 0.79 with telemetry, 0.37 against 0.86 without (0.36 and 0.43)."""
     scn = scenario(SCENARIOS / "flip_disturbance_nm_realistic.yaml", telemetry=telemetry)
     adrc = flights(scn)
     assert rms(adrc) <= ratio * rms(flights(scn, "pid"))
@@ -100,7 +103,7 @@ def test_eq12s_1_5_n_m_disturbance_costs_adrc_at_most_the_issues_share_of_the_pi
 @pytest.mark.parametrize("telemetry, ratio", [(False, 0.7), (True, 0.5)])
 def test_the_inertia_model_30_percent_low(telemetry: bool, ratio: float) -> None:
     """With ESC telemetry the flip's first ramp teaches ADRC the inertia (autopilot/core/inertia_estimate.py):
-    medians 0.28 against the PID's 0.63 (0.33 before it); without, 0.28 against 0.50, J as configured."""
+    medians 0.27 against the PID's 0.62 (0.33 before it); without, 0.28 against 0.48, J as configured."""
     scn = scenario(SCENARIOS / "flip_inertia_minus30_realistic.yaml", telemetry=telemetry)
     assert rms(flights(scn)) <= ratio * rms(flights(scn, "pid"))
 

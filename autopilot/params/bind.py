@@ -45,7 +45,8 @@ def controller_config(reg: ParamRegistry, base: ControllerConfig) -> ControllerC
         if int(g("MOT_LEAD_EN")) else None, motor_lead_gain_max=float(g("MOT_LEAD_GMAX")),
         estimate_lag=bool(int(g("ADRC_LAG_EST"))), tone_enabled=bool(int(g("ADRC_TONE_EN"))),
         tone_f_min_hz=float(g("ADRC_TONE_FMIN")), tone_f_max_hz=float(g("ADRC_TONE_FMAX")),
-        tone_amp_min_rad_s2=float(g("ADRC_TONE_AMIN")), inertia_est=bool(int(g("ADRC_J_EST"))))
+        tone_amp_min_rad_s2=float(g("ADRC_TONE_AMIN")), inertia_est=bool(int(g("ADRC_J_EST"))),
+        tone_lag_s=float(g("ADRC_TONE_LAG")))
 
     def axes(fmt: str, names: tuple[str, ...] = _AXES) -> tuple[float, float, float]:
         a, b, c = (float(g(fmt.format(n))) for n in names)

@@ -30,9 +30,13 @@ def adrc_gains(a: AdrcConfig) -> AdrcGains:
 def eso_gains(a: AdrcConfig, filt: GyroFilterConfig | None = None, rate_hz: float = 0.0) -> EsoGains:
     """The observer's gains; behind a gyro low-pass, its delay (``filt`` at ``rate_hz``) to predict across."""
     delay = lowpass_delay_s(filt.cutoff_hz, rate_hz) if filt is not None and rate_hz > 0.0 else 0.0
-    # A locked tone is led across the modelled rotor lag, not the lead's 12 ms: on eq 12 the bounded lead
-    # delivers little at 8 Hz, and 25 ms flew best (RMS 0.56 rad/s; 12 ms 1.06, 18 ms 0.67, 35 ms 0.79).
-    return EsoGains(a.eso_bandwidth_rad_s, a.eso_order, a.eso_predict_samples, delay, a.motor_tau_s)
+    # A locked tone is cancelled ADRC_TONE_LAG ahead, what the rotors take to answer after the lead; rotors the
+    # model takes as instant answer at once. Eq 12 at 1.5 N m, realistic vehicle, flip at 0.4 m g, seeds 1-3:
+    # 15 ms flies RMS 0.29 rad/s with ESC telemetry and 0.37 without (8 ms 0.58 / 0.51, 12 ms 0.33 / 0.43,
+    # 18 ms 0.32 / 0.37, 25 ms 0.52 / 0.41, 35 ms 0.85 / 0.79). At 0.2 m g the rotors idling near standstill
+    # answered slower and 25 ms flew best; the idealised vehicle's controller keeps 25 ms.
+    tone_lag = a.tone_lag_s if a.motor_tau_s > 0.0 else 0.0
+    return EsoGains(a.eso_bandwidth_rad_s, a.eso_order, a.eso_predict_samples, delay, tone_lag)
 
 
 def tone_config(a: AdrcConfig) -> ToneConfig:

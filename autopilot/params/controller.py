@@ -47,6 +47,7 @@ class AdrcConfig:
     tone_f_max_hz: float = field_of(_A["tone_f_max_hz"])
     tone_amp_min_rad_s2: float = field_of(_A["tone_amp_min_rad_s2"])
     inertia_est: bool = field_of(_A["inertia_est"])
+    tone_lag_s: float = field_of(_A["tone_lag_s"])
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 
 from autopilot.config.schema import REQUIRED, FieldSpec
-from autopilot.core.flip import DOUBLE_FLIP
+from autopilot.core.flip import DOUBLE_FLIP, FLIP_THRUST_REALISTIC
 from autopilot.params.types import ParamDef
 
 
@@ -99,7 +99,7 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("FLIP_ELEV_T", DOUBLE_FLIP.elevation_s, 0.0, 5.0, "s", "Flip climb phase duration before rotating"),
     _f("FLIP_MIN_ALT", 2.0, 0.0, 100.0, "m", "Minimum altitude above home to start a flip"),
     _f("FLIP_MAX_TILT", 10.0, 0.0, 45.0, "deg", "Maximum tilt to start a flip (must be near level)"),
-    _f("FLIP_THR_FRAC", DOUBLE_FLIP.thrust_flip, 0.0, 1.0, "norm", "Collective during rotation, x the weight"),
+    _f("FLIP_THR_FRAC", FLIP_THRUST_REALISTIC, 0.0, 1.0, "norm", "Collective during rotation, x the weight"),
     _f("FLIP_THR_ELEV", DOUBLE_FLIP.thrust_elevation, 1.0, 3.0, "norm", "Collective during the climb, x the weight"),
     _f("COM_SPOOLUP_TIME", 1.0, 0.0, 5.0, "s", "Rotors idle this long after arming before a takeoff climbs"),
     _f("COM_DISARM_LAND", 2.0, -1.0, 20.0, "s", "Disarm this long after landing, in any mode, once the vehicle has "
@@ -125,6 +125,7 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("ADRC_TONE_AMIN", 2.0, 0.0, 1000.0, "rad/s^2", "Tone tracker: band-passed RMS of zeta^/J to lock a tone"),
     _i("MPC_USE_HTE", 1, 0, 1, "1: scale the collective by the thrust effectiveness measured in flight"),
     _i("ADRC_J_EST", 1, 0, 1, "1: learn roll and pitch inertia in flight from zeta^ (with ESC telemetry)"),
+    _f("ADRC_TONE_LAG", 0.015, 0.0, 0.2, "s", "Tone tracker: a locked tone is cancelled this far ahead (rotor lag)"),
 )
 
 _BY_NAME = {d.name: d for d in PARAM_DEFS}
@@ -161,6 +162,7 @@ ADRC_FIELDS: dict[str, FieldSpec] = {
     "tone_f_max_hz": _fs("ADRC_TONE_FMAX"),
     "tone_amp_min_rad_s2": _fs("ADRC_TONE_AMIN"),
     "inertia_est": FieldSpec(True, doc="learn roll and pitch inertia in flight (ADRC_J_EST)"),
+    "tone_lag_s": _fs("ADRC_TONE_LAG"),
 }
 GYRO_FILTER_FIELDS: dict[str, FieldSpec] = {
     "cutoff_hz": _fs("IMU_GYRO_CUTOFF"),
@@ -207,11 +209,9 @@ ESTIMATOR_FIELDS: dict[str, FieldSpec] = {
     "accel_fade_in_s": FieldSpec(1.0, 0.0, 10.0, "s", "correction ramps up over this long once trusted again"),
     "accel_trust_band_g": FieldSpec(0.1, 0.0, 1.0, "g", "accel trusted while | |a|/g - 1 | is below this"),
     "rate_gate_rad_s": FieldSpec(1.0, 0.0, 50.0, "rad/s", "accel ignored above this |w|"),
-    "accel_cutoff_hz": FieldSpec(10.0, 0.0, 1000.0, "Hz", "tilt correction's accel low-pass, 2nd-order "
-                                 "Butterworth (PX4 IMU_ACCEL_CUTOFF); 0: off"),
+    "accel_cutoff_hz": FieldSpec(10.0, 0.0, 1000.0, "Hz", "tilt correction's accel Butterworth (IMU_ACCEL_CUTOFF)"),
     "align_window_s": FieldSpec(0.2, 0.0, 10.0, "s", "initial tilt: mean accel over this long at rest"),
-    "rest_gain_1_s": FieldSpec(10.0, 0.0, 100.0, "1/s", "tilt correction bandwidth with the motors off (fast "
-                               "alignment on the ground), no fade-in"),
+    "rest_gain_1_s": FieldSpec(10.0, 0.0, 100.0, "1/s", "tilt correction bandwidth, motors off (no fade-in)"),
     # At rest a 4 s time constant on a gyro that reads the bias alone. In flight none: in a steady hover the correction
     # sees the estimate's own tilt, not the bias (estimator.py); 0.05-0.4 1/s^2 left a hover 2.2-2.6 deg off, seed 1.
     "bias_gain_1_s2": FieldSpec(0.0, 0.0, 10.0, "1/s^2", "gyro bias: the tilt correction's integral gain in "
