@@ -28,7 +28,8 @@ import harness
 IDEAL = ["--vehicle", str(harness.REPO / "config" / "vehicle_ideal.yaml")]
 # The idealised vehicle flies the paper-reading collective while rotating, as its scenarios do. The realistic
 # default, 0.4 m g (autopilot/core/flip.py), leaves the 262 ms stall's vehicle 2.75 deg tilted 2-3 s after
-# (0.2: 0.88, 0.3: 1.44, 0.5: 4.96): the command held through a blind turn moves rotors that spin faster.
+# (0.2: 0.88, 0.3: 1.44, 0.5: 4.96): what the attitude estimate misses across the blind turn grows with the
+# collective held through it (measured, not yet explained).
 IDEAL_PARAMS = {"FLIP_THR_FRAC": 0.2}
 TOP_RATE_RAD_S = 26.0
 IN_TOP_RAD_S = 1.0  # the truth's pitch rate when the stall starts, from 26: the stall is in TOP
