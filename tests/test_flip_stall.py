@@ -27,7 +27,7 @@ import harness
 
 IDEAL = ["--vehicle", str(harness.REPO / "config" / "vehicle_ideal.yaml")]
 # The idealised vehicle flies the paper-reading collective while rotating, as its scenarios do. The realistic
-# default, 0.4 m g (autopilot/core/flip.py), leaves the 262 ms stall's vehicle 2.75 deg tilted 2-3 s after
+# default, 0.4 m g (params/defs.py, docs/method.md), leaves the 262 ms stall's vehicle 2.75 deg tilted 2-3 s after
 # (0.2: 0.88, 0.3: 1.44, 0.5: 4.96): what the attitude estimate misses across the blind turn grows with the
 # collective held through it (measured, not yet explained).
 IDEAL_PARAMS = {"FLIP_THR_FRAC": 0.2}

@@ -91,16 +91,10 @@ class FlipSpec:
 
 # Sec 4.2's double flip as this project flies it: w_max 26 rad/s and the paper's times (0.5 s elevation,
 # 0.2 s ramps, 0.417 s hover; the hold follows from the turns); the collective per phase (1.8 m g climbing,
-# 0.2 m g rotating) is ours, the paper gives none. The FLIP_* parameters default to it, but for FLIP_THR_FRAC.
+# 0.2 m g rotating) is ours, the paper gives none. The FLIP_* parameters default to it, but for FLIP_THR_FRAC: a
+# real vehicle rotates at 0.4 m g, its rotors kept spinning through the top (params/defs.py, docs/method.md).
 DOUBLE_FLIP = FlipSpec(axis=1, turns=2.0, rate_max_rad_s=26.0, ramp_up_s=0.2, ramp_down_s=0.2, elevation_s=0.5,
                        hover_s=0.417, thrust_elevation=1.8, thrust_flip=0.2)
-# The collective while rotating on a real vehicle (FLIP_THR_FRAC; the realistic scenarios' thrust_flip_mg). At
-# 0.2 m g the rotors on one side idle near standstill through the top, and a motor's current limit takes ~60 ms
-# to spin them back up for the ramp-down's torque reversal: of the first 1000 campaign runs 983 passed, at 0.4 m g
-# 997 (0.3 and 0.5: 996 and 997). Over whole turns the rotating thrust lifts nothing on average (flip_fit.py), so
-# the height lost barely moves (0.52 m against 0.50, paper flip with ESC telemetry). Betaflight's dynamic idle
-# (dyn_idle_min_rpm) likewise keeps a floor under the rotors' speed.
-FLIP_THRUST_REALISTIC = 0.4
 
 
 @dataclass(frozen=True, slots=True)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 
 from autopilot.config.schema import REQUIRED, FieldSpec
-from autopilot.core.flip import DOUBLE_FLIP, FLIP_THRUST_REALISTIC
+from autopilot.core.flip import DOUBLE_FLIP
 from autopilot.params.types import ParamDef
 
 
@@ -99,7 +99,7 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("FLIP_ELEV_T", DOUBLE_FLIP.elevation_s, 0.0, 5.0, "s", "Flip climb phase duration before rotating"),
     _f("FLIP_MIN_ALT", 2.0, 0.0, 100.0, "m", "Minimum altitude above home to start a flip"),
     _f("FLIP_MAX_TILT", 10.0, 0.0, 45.0, "deg", "Maximum tilt to start a flip (must be near level)"),
-    _f("FLIP_THR_FRAC", FLIP_THRUST_REALISTIC, 0.0, 1.0, "norm", "Collective during rotation, x the weight"),
+    _f("FLIP_THR_FRAC", 0.4, 0.0, 1.0, "norm", "Collective during rotation, x the weight (docs/method.md: not 0.2)"),
     _f("FLIP_THR_ELEV", DOUBLE_FLIP.thrust_elevation, 1.0, 3.0, "norm", "Collective during the climb, x the weight"),
     _f("COM_SPOOLUP_TIME", 1.0, 0.0, 5.0, "s", "Rotors idle this long after arming before a takeoff climbs"),
     _f("COM_DISARM_LAND", 2.0, -1.0, 20.0, "s", "Disarm this long after landing, in any mode, once the vehicle has "

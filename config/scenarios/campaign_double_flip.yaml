@@ -32,7 +32,7 @@ maneuver:
   top_s: 0.283          # the paper's T3 - T2: integrates to 12.558 rad
   hover_s: 0.417
   settle_s: 0.9
-  thrust_flip_mg: 0.4   # FLIP_THR_FRAC's default: rotors kept spinning through the top (core/flip.py)
+  thrust_flip_mg: 0.4   # FLIP_THR_FRAC's default: rotors kept spinning through the top (docs/method.md)
 # Issue 13's tight criteria, on a realistic vehicle the controller only knows nominally. The airborne
 # start's estimator begins at the true attitude (a vehicle found hovering aligned on the ground and flew
 # since: sitl/eval/offline.py), so the initial tilt is no longer an error the settled limit must hold.

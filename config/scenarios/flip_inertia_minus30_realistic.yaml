@@ -10,4 +10,4 @@ motor_lag: true
 model_inertia_scale: 0.7
 start: {airborne: true, altitude_m: 10.0}
 maneuver: {kind: flip, start_s: 0.5, axis: pitch, turns: 2, rate_max_rad_s: 26.0, top_s: 0.283,
-           thrust_flip_mg: 0.4}  # FLIP_THR_FRAC's default (core/flip.py)
+           thrust_flip_mg: 0.4}  # FLIP_THR_FRAC's default (docs/method.md)

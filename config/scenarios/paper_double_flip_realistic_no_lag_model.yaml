@@ -23,4 +23,4 @@ maneuver:
   elevation_s: 0.5
   top_s: 0.283          # the paper's T3 - T2 (T3 = 0.983 s): integrates to 12.558 rad
   hover_s: 0.417
-  thrust_flip_mg: 0.4   # FLIP_THR_FRAC's default: rotors kept spinning through the top (core/flip.py)
+  thrust_flip_mg: 0.4   # FLIP_THR_FRAC's default: rotors kept spinning through the top (docs/method.md)
