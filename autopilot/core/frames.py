@@ -170,11 +170,15 @@ def q_integrate(q: Quat, w_body: Vec3, dt_s: float) -> Quat:
     wx, wy, wz = w_body
     rx, ry, rz = wx * dt_s, wy * dt_s, wz * dt_s
     angle = math.sqrt(rx * rx + ry * ry + rz * rz)
-    if not (1e-9 <= angle and angle < 1e6):  # unchained: CPython 3.11 specialises only those for floats
-        return q_normalize(q_mul(q, q_exp((rx, ry, rz))))
-    half = 0.5 * angle
-    s = math.sin(half) / angle
-    ew = math.cos(half)
+    if angle < 1e-9:  # hover on a zero rate: q_exp's second-order series, here (a held reference every step)
+        s = 0.5
+        ew = 1.0 - angle * angle / 8.0
+    elif angle < 1e6:
+        half = 0.5 * angle
+        s = math.sin(half) / angle
+        ew = math.cos(half)
+    else:  # inf/NaN (or absurd) rate: no rotation, as q_exp gives
+        return q_normalize(q)
     ex = rx * s
     ey = ry * s
     ez = rz * s
