@@ -15,4 +15,4 @@ adrc:
   motor_lead_gain_max: 0.0  # unbounded (MOT_LEAD_GMAX 0): a noiseless IMU gives the deadbeat lead nothing to chatter on
   estimate_lag: false    # the lag is told exactly (25 ms, or none on the lag-free scenarios)
   tone_lag_s: 0.025      # a locked tone led across the whole lag, as the paper-reproduction limits were set with
-flip_ff_preview_s: 0.008  # rotors that answer in a step need less preview than the realistic ones' 16 ms
+flip_ff_preview_s: 0.008  # rotors that answer in a step need less preview than the realistic ones' 15 ms

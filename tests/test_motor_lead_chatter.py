@@ -5,7 +5,7 @@ config/vehicle_noisy.yaml and PX4's SIH quad config/vehicle_px4_sih.yaml, whose 
 config/vehicle_ideal.yaml's IMU is noiseless), flown offline by the shipped defaults
 (config/controller.yaml) told the vehicle's lag.
 
-Unbounded, the lead's gain alpha_e / alpha grows with the lag (3.9 at 50 ms, 6.2 at 80 ms for the 12 ms target),
+Unbounded, the lead's gain alpha_e / alpha grows with the lag (3.4 at 50 ms, 5.4 at 80 ms for the 14 ms target),
 and on the realistic vehicle without telemetry a 50 ms rotor's hover ran into a limit cycle (std 0.27).
 ``MOT_LEAD_GMAX`` 3 bounds it (autopilot/core/motor_model.py).
 """

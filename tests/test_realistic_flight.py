@@ -79,13 +79,14 @@ def test_the_observer_told_of_no_lag_and_no_telemetry_flies_no_worse_than_the_pi
     assert rms(adrc) <= 1.0 * rms(pid)
 
 
-@pytest.mark.parametrize("telemetry, ratio", [(False, 1.0), (True, 1.1)])
-def test_extra_gyro_noise_costs_adrc_no_more_than_the_pid(telemetry: bool, ratio: float) -> None:
-    """Medians of nine seeds: without ESC telemetry ADRC beats the PID (0.22 against 0.27 rad/s); with it the two
-    tie (0.217 against 0.205: the PID gains the rotor-lag fit as much), so the limit there is a tie's, 1.1."""
+@pytest.mark.parametrize("telemetry", [False, True])
+def test_extra_gyro_noise_costs_adrc_no_more_than_the_pid(telemetry: bool) -> None:
+    """Medians of nine seeds (issue 13: ADRC <= 1.0 x the PID). Session 24, 14 ms lead and 15 ms preview: ratio
+    0.70 without ESC telemetry, 0.963 with it; with telemetry the nine-seed blocks of seeds 1-54 gave 0.946-0.980
+    (all 27 of 1-27: 0.963, of 28-54: 0.968), against 1.03-1.06 with session 23's 12 ms and 16 ms."""
     scn = scenario(telemetry=telemetry, noise__gyro_noise_rad_s=0.05)
     adrc = flights(scn, seeds=NOISE_SEEDS)
-    assert rms(adrc) <= ratio * rms(flights(scn, "pid", NOISE_SEEDS))
+    assert rms(adrc) <= 1.0 * rms(flights(scn, "pid", NOISE_SEEDS))
     assert max(m.altitude_lost_m for m in adrc) < 1.0
 
 

@@ -108,7 +108,7 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _f("COM_SIM_LOSS_T", 2.5, 0.1, 60.0, "s", "Wall time without any IMU sample before the sim link counts as lost"),
     # Gyro filters of the rate loop (autopilot/core/gyro_filter.py), PX4's names
     _i("ADRC_LAG_EST", 1, 0, 1, "1: estimate the rotor lag in flight (from ESC rpm, else from torque and rate)"),
-    _f("FLIP_FF_PREVIEW", 0.016, 0.0, 0.1, "s", "Flip: acceleration feed-forward taken this far ahead (torque slew)"),
+    _f("FLIP_FF_PREVIEW", 0.015, 0.0, 0.1, "s", "Flip: acceleration feed-forward taken this far ahead (torque slew)"),
     _f("IMU_GYRO_CUTOFF", 25.0, 0.0, 1000.0, "Hz", "Gyro low-pass cutoff (2nd-order Butterworth); 0 disables"),
     _f("IMU_GYRO_NF0_FRQ", 0.0, 0.0, 1000.0, "Hz", "Gyro static notch centre; 0 disables"),
     _f("IMU_GYRO_NF0_BW", 20.0, 0.0, 200.0, "Hz", "Gyro static notch bandwidth"),
@@ -154,7 +154,7 @@ ADRC_FIELDS: dict[str, FieldSpec] = {
     "eso_predict_samples": FieldSpec(0.5, 0.0, 5.0, "samples", "ESO order 3: zeta predicted this far ahead"),
     "motor_tau_s": _fs("ADRC_MOTOR_TAU"),
     "motor_delay_steps": FieldSpec(0, 0, 10, "samples", "modelled command delay"),
-    "motor_lead_tau_s": FieldSpec(0.012, 0.0, 1.0, "s", "rotor lag after lead compensation (MOT_LEAD_EN); null: none"),
+    "motor_lead_tau_s": FieldSpec(0.014, 0.0, 1.0, "s", "rotor lag after lead compensation (MOT_LEAD_EN); null: none"),
     "motor_lead_gain_max": _fs("MOT_LEAD_GMAX"),
     "estimate_lag": FieldSpec(True, doc="estimate the rotor lag in flight (ADRC_LAG_EST)"),
     "tone_enabled": FieldSpec(True, doc="model a periodic disturbance found in zeta^ (ADRC_TONE_EN)"),
