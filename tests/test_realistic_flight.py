@@ -94,7 +94,7 @@ def test_extra_gyro_noise_costs_adrc_no_more_than_the_pid(telemetry: bool) -> No
 def test_eq12s_1_5_n_m_disturbance_costs_adrc_at_most_the_issues_share_of_the_pids_error(
         telemetry: bool, ratio: float) -> None:
     """eq 12 read in N m: an 8 Hz tone the observer models once the tracker locks it (autopilot/core/tone.py).
-    Medians 0.29 against the PID's 0.79 with telemetry, 0.37 against 0.86 without (0.36 and 0.43)."""
+    Medians 0.33 against the PID's 0.87 with telemetry, 0.42 against 0.95 without (0.38 and 0.45)."""
     scn = scenario(SCENARIOS / "flip_disturbance_nm_realistic.yaml", telemetry=telemetry)
     adrc = flights(scn)
     assert rms(adrc) <= ratio * rms(flights(scn, "pid"))
@@ -104,7 +104,7 @@ def test_eq12s_1_5_n_m_disturbance_costs_adrc_at_most_the_issues_share_of_the_pi
 @pytest.mark.parametrize("telemetry, ratio", [(False, 0.7), (True, 0.5)])
 def test_the_inertia_model_30_percent_low(telemetry: bool, ratio: float) -> None:
     """With ESC telemetry the flip's first ramp teaches ADRC the inertia (autopilot/core/inertia_estimate.py):
-    medians 0.27 against the PID's 0.62 (0.33 before it); without, 0.28 against 0.48, J as configured."""
+    medians 0.28 against the PID's 0.61 (0.46; 0.33 before it); without, 0.31 against 0.49 (0.63), J as configured."""
     scn = scenario(SCENARIOS / "flip_inertia_minus30_realistic.yaml", telemetry=telemetry)
     assert rms(flights(scn)) <= ratio * rms(flights(scn, "pid"))
 
