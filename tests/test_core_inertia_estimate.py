@@ -10,7 +10,7 @@ import pytest
 from autopilot.core.adrc import AdrcGains
 from autopilot.core.eso import Eso, EsoGains
 from autopilot.core.frames import QUAT_IDENTITY, ZERO3
-from autopilot.core.inertia_estimate import LIMITS, InertiaEstimate
+from autopilot.core.inertia_estimate import EVERY, LIMITS, InertiaEstimate
 from autopilot.core.rate_control import AdrcRateController, RateInput
 
 DT_S = 0.002
@@ -82,7 +82,7 @@ def test_non_finite_input_and_absurd_mismatch_are_refused_or_clamped() -> None:
         if est.update((200.0, 200.0, 0.0), DT_S):
             informative += 1
             est.learn((math.nan, math.inf, 0.0))
-    assert informative > 190 and est.j_hat == J0
+    assert informative > 190 // EVERY and est.j_hat == J0  # one sample in EVERY is taken
     for _ in range(2000):  # z says J is 100x the model: clamped to the limit
         est.update((0.0, 200.0, 0.0), DT_S)
         est.learn((0.0, -99.0 * 200.0, 0.0))

@@ -10,7 +10,7 @@ import pytest
 
 from autopilot.core.eso import Eso, EsoGains
 from autopilot.core.eso_tone import current_gains, tone_axis, tone_matrix
-from autopilot.core.tone import ToneConfig, ToneTracker
+from autopilot.core.tone import BLOCK, ToneConfig, ToneTracker
 from autopilot.params.build import tone_config
 from autopilot.params.controller import AdrcConfig
 from autopilot.params.vehicle_file import default_vehicle
@@ -18,6 +18,7 @@ from autopilot.params.vehicle_file import default_vehicle
 DT_S = 0.002
 CFG = tone_config(AdrcConfig())  # the shipped defaults
 J = default_vehicle().inertia_kg_m2
+UNIT_J = (1.0, 1.0, 1.0)
 
 
 def eq12(t: float, amp: float = 1.5) -> float:
@@ -28,7 +29,7 @@ def track(signal, seconds: float, cfg: ToneConfig = CFG) -> list[float]:
     tr = ToneTracker(cfg)
     out = []
     for k in range(int(seconds / DT_S)):
-        out.append(tr.update((0.0, signal(k * DT_S), 0.0), DT_S)[1])
+        out.append(tr.update((0.0, signal(k * DT_S), 0.0), UNIT_J, DT_S)[1])  # zeta^ in rad/s^2 on J = 1
     return out
 
 
@@ -57,12 +58,14 @@ def test_a_tone_outside_the_band_or_below_the_amplitude_is_not_modelled():
 
 def test_a_non_finite_sample_restarts_that_axis_only():
     tr = ToneTracker(CFG)
-    for k in range(int(1.5 / DT_S)):
+    n = int(1.5 / DT_S) // BLOCK * BLOCK
+    for k in range(n):
         s = 20.0 * math.sin(50.0 * k * DT_S)
-        tr.update((s, s, 0.0), DT_S)
-    for k in range(2):  # the tracker takes samples in pairs: a pair with the NaN in it
-        t = 1.5 + k * DT_S
-        out = tr.update((math.nan, 20.0 * math.sin(50.0 * t), 0.0), DT_S)
+        tr.update((s, s, 0.0), UNIT_J, DT_S)
+    for k in range(BLOCK):  # the tracker takes samples in blocks: a block with the NaN in it
+        t = (n + k) * DT_S
+        out = tr.update((math.nan if k == 0 else 20.0 * math.sin(50.0 * t), 20.0 * math.sin(50.0 * t), 0.0),
+                        UNIT_J, DT_S)
     assert out[0] == 0.0 and abs(out[1] - 50.0) <= 2.0
 
 

@@ -70,7 +70,7 @@ class Eso:
 
     __slots__ = ("_inertia", "_inv_j", "_gains", "_l", "_dt_s", "rate_hat", "_zs", "_zds", "_tau_input",
                  "_horizon_s", "zeta_hat_nm", "_gain_cache", "rate_ahead_rad_s", "predicts_rate", "_zdds",
-                 "_tones", "_models", "_model_cache")
+                 "tones_rad_s", "_models", "_model_cache")
 
     def __init__(self, inertia_kg_m2: Vec3, gains: EsoGains) -> None:
         if gains.order not in (2, 3):
@@ -91,7 +91,7 @@ class Eso:
         self._zs = [0.0, 0.0, 0.0]  # zeta / J, rad/s^2
         self._zds = [0.0, 0.0, 0.0]  # d/dt (zeta / J), rad/s^3 (order 3)
         self._zdds = [0.0, 0.0, 0.0]  # the harmonic state of an axis with a tone (eso_tone), rad/s^4
-        self._tones = NO_TONES
+        self.tones_rad_s = NO_TONES  # per axis, the tone modelled (rad/s; 0: none): set_tones sets it
         self._models: tuple[AxisModel, ...] | None = None
         self._model_cache: dict[tuple[float, float], AxisModel] = {}
         self._tau_input: Vec3 = ZERO3
@@ -138,7 +138,7 @@ class Eso:
         self.zeta_hat_nm = (self._zs[0] * j[0], self._zs[1] * j[1], self._zs[2] * j[2])
         self._zds = [0.0, 0.0, 0.0]
         self._zdds = [0.0, 0.0, 0.0]
-        self._tones = NO_TONES
+        self.tones_rad_s = NO_TONES
         self._models = None
         self._tau_input = ZERO3
 
@@ -159,24 +159,20 @@ class Eso:
     @property
     def zeta_slow_rad_s2(self) -> Vec3:
         """zeta^ / J without a locked tone's sinusoid o = -zdd / w^2 (eso_tone): what is left is slow."""
-        z, zdd, w = self._zs, self._zdds, self._tones
+        z, zdd, w = self._zs, self._zdds, self.tones_rad_s
         if w == NO_TONES:
             return (z[0], z[1], z[2])
         return tuple(z[i] + zdd[i] / (w[i] * w[i]) if w[i] > 0.0 else z[i] for i in range(3))  # type: ignore[return-value]
 
-    @property
-    def tones_rad_s(self) -> Vec3:
-        return self._tones
-
     def set_tones(self, tones_rad_s: Vec3) -> None:
         """Per axis, the tone to model from the next step (rad/s; 0: none). Order 3 only."""
-        if tones_rad_s == self._tones or (self._gains.order != 3 and tones_rad_s != NO_TONES):
+        if tones_rad_s == self.tones_rad_s or (self._gains.order != 3 and tones_rad_s != NO_TONES):
             return
-        old, zdd = self._tones, self._zdds
+        old, zdd = self.tones_rad_s, self._zdds
         for i in range(3):
             # The sinusoid o = -zdd / w^2 carries over to a new frequency; a new tone starts from none.
             zdd[i] = zdd[i] * (tones_rad_s[i] / old[i]) ** 2 if old[i] > 0.0 and tones_rad_s[i] > 0.0 else 0.0
-        self._tones = (tones_rad_s[0], tones_rad_s[1], tones_rad_s[2])
+        self.tones_rad_s = (tones_rad_s[0], tones_rad_s[1], tones_rad_s[2])
         self._models = None
 
     def _axis_model(self, tone_rad_s: float, dt_s: float) -> AxisModel:
@@ -214,7 +210,7 @@ class Eso:
         if abs(dt_s - self._dt_s) > 1e-12:  # jitter-free dt: gains cached
             self._retune(dt_s)
             self._models = None
-        if self._tones != NO_TONES:
+        if self.tones_rad_s != NO_TONES:
             return self._update_tones(rate_meas_rad_s, dt_s)
         tx, ty, tz = self._tau_input
         ix, iy, iz = self._inv_j
@@ -268,7 +264,7 @@ class Eso:
         """``update`` with a tone on some axis: each axis its own model (eso_tone), in a loop."""
         models = self._models
         if models is None:
-            models = self._models = tuple(self._axis_model(self._tones[i], dt_s) for i in range(3))
+            models = self._models = tuple(self._axis_model(self.tones_rad_s[i], dt_s) for i in range(3))
         zs, zds, zdds = self._zs, self._zds, self._zdds
         w_new, z_c = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         u = [self._tau_input[i] * self._inv_j[i] for i in range(3)]

@@ -32,12 +32,14 @@ X_REF = 130.0  # rad/s^2: the paper flip's ramp, 26 rad/s in 0.2 s
 MEMORY_S = 2.0  # of informative samples
 LIMITS = (0.6, 1.6)  # J^ / J_configured
 CHANGE = 0.01  # a relative change of J^ this large is handed on (the observer's state is shifted for it)
+EVERY = 4  # one sample in this many steps the regressor and may be learnt from, weighing EVERY x dt: J does
+# not move within a flight, a flip's ramp lasts 100 samples, and at every sample this cost 4 % of a control step
 
 
 class InertiaEstimate:
     """Roll and pitch J^ (yaw stays configured: the rotors' yaw torque is drag, modelled apart)."""
 
-    __slots__ = ("j0", "j_hat", "_x", "_sxx", "_sxy", "_alpha_tau", "_dt_s", "_lag_s", "_forget", "_given")
+    __slots__ = ("j0", "j_hat", "_x", "_sxx", "_sxy", "_alpha_tau", "_dt_s", "_lag_s", "_forget", "_given", "_k")
 
     def __init__(self, inertia_kg_m2: Vec3, lag_s: float) -> None:
         self.j0 = inertia_kg_m2
@@ -51,6 +53,7 @@ class InertiaEstimate:
         self._dt_s = -1.0
         self._alpha_tau = 1.0
         self._forget = 1.0
+        self._k = 0  # samples since the last one taken
 
     def set_lag(self, lag_s: float) -> None:
         """A new modelled rotor lag (ADRC_MOTOR_TAU), keeping what was learnt."""
@@ -60,10 +63,19 @@ class InertiaEstimate:
     def reset(self) -> None:
         """Forget the reference's state (arming), keep what was learnt: J does not change on the ground."""
         self._x = [0.0, 0.0]
+        self._k = 0
 
     def update(self, rate_d_dot_rad_s2: Vec3, dt_s: float) -> bool:
         """Step the regressor x; True when this sample is informative on an axis, and ``learn`` should take it
-        (split so the observer's z is read only then: at hover this is all the estimate costs)."""
+        (split so the observer's z is read only then: at hover this is all the estimate costs). One sample in
+        EVERY is taken: the regressor steps EVERY x dt on it (w_d_dot is piecewise constant: a flip's ramps),
+        and ``learn`` weighs it so."""
+        k = self._k + 1
+        if k < EVERY:
+            self._k = k
+            return False
+        self._k = 0
+        dt_s = EVERY * dt_s
         if dt_s != self._dt_s:
             self._dt_s = dt_s
             self._alpha_tau = 1.0 - math.exp(-dt_s / self._lag_s) if self._lag_s > 0.0 else 1.0

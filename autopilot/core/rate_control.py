@@ -107,7 +107,7 @@ class AdrcRateController:
                 self.inertia_kg_m2 = j
         zeta = eso.update(inp.rate_rad_s, dt_s)
         if self.tone is not None:
-            tones = self.tone.update(eso.zeta_hat_rad_s2, dt_s)
+            tones = self.tone.update(eso.zeta_hat_nm, self.inertia_kg_m2, dt_s)
             if tones != eso.tones_rad_s:
                 eso.set_tones(tones)
         # Behind a gyro filter the law acts on the rate the observer predicts across the filter's delay.

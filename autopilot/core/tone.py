@@ -16,15 +16,22 @@ drag, too slow to lead a tone with, and the tracker costs a tenth of a control s
   (2 sum y1^2) and w = acos(c) / dt (an amplitude-modulated tone such as eq 12's keeps its carrier);
 - the tone is locked while its band-passed RMS is at least ADRC_TONE_AMIN, over the fit's memory and now
   (the envelope y1^2 + ((y0 - y2) / (2 sin(w dt)))^2, a sinusoid's amplitude^2 at once), and its
-  frequency holds within LOCK_SPREAD of its mean. A flip's transient has
+  frequency holds within LOCK_SPREAD of its mean, and the two-tap model explains the band-passed signal:
+  the part of y0 + y2 that 2 c y1 leaves, 1 - corr(y1, y0 + y2)^2, is at most FIT_RESIDUAL_MAX (a sinusoid
+  leaves none; eq 12's modulated tone 0.006, 0.05 under 30 rad/s^2 of white noise; the noise alone leaves
+  0.1-0.7, yet fits a steady frequency: at the block rate its band-passed centroid lies inside the band,
+  where at 250 Hz it lay above). A flip's transient has
   energy in the band too, but its frequency wanders while it lasts, and once it has passed the fit's
   memory still holds a steady frequency but nothing is there now. A disturbance that repeats holds still.
   Unlocking needs half the amplitude over the memory, twice the spread, or QUIET_S below half the
   amplitude now (eq 12's envelope passes through zero every 0.63 s), so the observer does not toggle.
 
-The tracker runs on pairs of samples (their mean, every other call): a 12 Hz tone is 20 such samples a period,
-and the tracker's cost halves. The output is per axis the tone's frequency, rounded to ROUND_RAD_S (the
-observer caches its gains per frequency), or 0 with no tone locked. Pure: no I/O, dt from the caller.
+The tracker runs on blocks of BLOCK samples (their mean, once per block): at 500 Hz a 12 Hz tone is 5 such
+samples a period, the block mean passes it at 0.94 and has its first null at 62.5 Hz, so what the observer
+leaves of the gyro's vibration does not fold into the band; the tracker then costs an eighth of running it on
+every sample. The frequency is all it gives, so the block's delay (3.5 samples) costs nothing. The output is
+per axis the tone's frequency, rounded to ROUND_RAD_S (the observer caches its gains per frequency), or 0 with
+no tone locked. Pure: no I/O, dt from the caller.
 """
 
 from __future__ import annotations
@@ -37,6 +44,8 @@ SPREAD_S = 0.1  # the lock statistics' memory
 LOCK_SPREAD = 0.05  # mean absolute deviation of the frequency, relative, to lock (twice this unlocks)
 QUIET_S = 0.15  # a locked tone held through this long a lull
 ROUND_RAD_S = 1.0  # frequency resolution handed to the observer (its gain cache key)
+BLOCK = 8  # samples per tracker step (module docstring)
+FIT_RESIDUAL_MAX = 0.05  # 1 - corr(y1, y0 + y2)^2 to lock (twice this holds); module docstring
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,14 +57,14 @@ class ToneConfig:
 
 
 class _Axis:
-    __slots__ = ("x1", "x2", "y1", "y2", "sxy", "sxx", "syy", "env2", "quiet_s", "w_mean", "w_dev", "locked")
+    __slots__ = ("x1", "x2", "y1", "y2", "sxy", "sxx", "syy", "spp", "env2", "quiet_s", "w_mean", "w_dev", "locked")
 
     def __init__(self) -> None:
         self.clear()
 
     def clear(self) -> None:
         self.x1 = self.x2 = self.y1 = self.y2 = 0.0
-        self.sxy = self.sxx = self.syy = self.env2 = self.quiet_s = 0.0
+        self.sxy = self.sxx = self.syy = self.spp = self.env2 = self.quiet_s = 0.0
         self.w_mean = self.w_dev = 0.0
         self.locked = False
 
@@ -63,7 +72,7 @@ class _Axis:
 class ToneTracker:
     """Independent trackers for roll and pitch; ``update`` returns the tones in rad/s (0: none; yaw always 0)."""
 
-    __slots__ = ("cfg", "_axes", "_dt_s", "_bp", "_a", "_a_dev", "_w_lo", "_w_hi", "tones_rad_s", "_held")
+    __slots__ = ("cfg", "_axes", "_dt_s", "_bp", "_a", "_a_dev", "_w_lo", "_w_hi", "tones_rad_s", "_n", "_sx", "_sy")
 
     def __init__(self, cfg: ToneConfig) -> None:
         self.cfg = cfg
@@ -73,12 +82,14 @@ class ToneTracker:
         self._a = self._a_dev = 0.0
         self._w_lo = self._w_hi = 0.0
         self.tones_rad_s = (0.0, 0.0, 0.0)
-        self._held: tuple[float, float] | None = None  # the first of a pair (roll, pitch), or None
+        self._n = 0  # samples in the block so far, and their sums of zeta^/J (roll, pitch)
+        self._sx = self._sy = 0.0
 
     def reset(self) -> None:
         self._axes = (_Axis(), _Axis())
         self.tones_rad_s = (0.0, 0.0, 0.0)
-        self._held = None
+        self._n = 0
+        self._sx = self._sy = 0.0
 
     def _retune(self, dt_s: float) -> None:
         c = self.cfg
@@ -96,17 +107,22 @@ class ToneTracker:
         self._w_lo, self._w_hi = 2.0 * math.pi * lo, 2.0 * math.pi * hi
         self._dt_s = dt_s
 
-    def update(self, zeta_per_j: tuple[float, float, float], dt_s: float) -> tuple[float, float, float]:
-        """One sample of zeta^/J per axis (rad/s^2); returns the locked tones (rad/s, 0: none)."""
+    def update(self, zeta_nm: tuple[float, float, float], inertia_kg_m2: tuple[float, float, float],
+               dt_s: float) -> tuple[float, float, float]:
+        """One sample of zeta^ (N m) on an inertia J (kg m^2) per axis; returns the locked tones (rad/s, 0: none),
+        the same tuple until they change. Fed in N m, as the observer keeps it, and divided by J once a block."""
+        n = self._n + 1
+        sx = self._sx + zeta_nm[0]
+        sy = self._sy + zeta_nm[1]
+        if n < BLOCK:
+            self._n, self._sx, self._sy = n, sx, sy
+            return self.tones_rad_s
+        self._n = 0
+        self._sx = self._sy = 0.0
         if not self.cfg.enabled or dt_s <= 0.0:
             return self.tones_rad_s
-        held = self._held
-        if held is None:
-            self._held = (zeta_per_j[0], zeta_per_j[1])
-            return self.tones_rad_s
-        self._held = None
-        pair = (0.5 * (held[0] + zeta_per_j[0]), 0.5 * (held[1] + zeta_per_j[1]))
-        dt_s = 2.0 * dt_s  # the pair's period
+        mean = (sx / (BLOCK * inertia_kg_m2[0]), sy / (BLOCK * inertia_kg_m2[1]))
+        dt_s = BLOCK * dt_s  # the block's period
         if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
         b0, a1, a2, _ = self._bp
@@ -114,7 +130,7 @@ class ToneTracker:
         amin2 = self.cfg.amp_min_rad_s2 ** 2
         out = [0.0, 0.0]
         for i, s in enumerate(self._axes):
-            x = pair[i]
+            x = mean[i]
             if not math.isfinite(x):
                 s.clear()  # this axis starts over; the others keep their tones
                 continue
@@ -125,7 +141,9 @@ class ToneTracker:
             s.sxy += a * (y1 * (y + y2) - s.sxy)
             s.sxx += a * (y1 * y1 - s.sxx)
             s.syy += a * (y * y - s.syy)
-            if s.sxx <= 0.0:
+            p = y + y2
+            s.spp += a * (p * p - s.spp)
+            if s.sxx <= 0.0 or s.spp <= 0.0:
                 continue
             c = s.sxy / (2.0 * s.sxx)
             w = math.acos(1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)) / dt_s
@@ -136,7 +154,10 @@ class ToneTracker:
             wm = s.w_mean
             inside = self._w_lo <= wm <= self._w_hi
             was = s.locked
-            if not (inside and s.syy >= (0.25 if was else 1.0) * amin2
+            # What the two-tap model leaves unexplained, as a fraction: 1 - corr(y1, y0 + y2)^2.
+            residual = 1.0 - s.sxy * s.sxy / (s.sxx * s.spp)
+            if not (inside and residual <= (2.0 if was else 1.0) * FIT_RESIDUAL_MAX
+                    and s.syy >= (0.25 if was else 1.0) * amin2
                     and s.w_dev <= (2.0 if was else 1.0) * LOCK_SPREAD * wm):
                 s.locked = False
                 continue
@@ -150,5 +171,7 @@ class ToneTracker:
                 s.locked, s.quiet_s = env2 >= 2.0 * amin2, 0.0
             if s.locked:
                 out[i] = ROUND_RAD_S * round(wm / ROUND_RAD_S)
-        self.tones_rad_s = (out[0], out[1], 0.0)
+        t = self.tones_rad_s
+        if out[0] != t[0] or out[1] != t[1]:
+            self.tones_rad_s = (out[0], out[1], 0.0)
         return self.tones_rad_s
