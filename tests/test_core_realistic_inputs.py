@@ -87,15 +87,20 @@ def test_a_report_one_sample_old_moves_the_model_by_its_miss_of_what_the_model_s
 def test_the_rpm_fit_finds_a_first_order_rotors_lag_and_ignores_a_steady_hover(tau_s: float) -> None:
     fit = RotorLagFit(delay_steps=1)
     a = 1.0 - math.exp(-DT_S / tau_s)
-    speed = [0.5] * 4
+    speed = [0.52] * 4  # at rest at the steady command on the pack: 1.04 x 0.5 (a transient would excite the fit)
     reports = []
     for k in range(2000):
         steady = k < 1000
         cmd = tuple(0.5 if steady else 0.5 + 0.05 * math.sin(0.05 * k + i) for i in range(4))
         reports.append(tuple(speed))  # the report of now is the speed a step ago (delay 1)
-        out = fit.update(reports[-2] if len(reports) > 1 else reports[-1], DT_S)
-        if steady:
-            assert out is None  # no excitation: no lag, however the quantisation falls
+        report = reports[-2] if len(reports) > 1 else reports[-1]
+        if k % 2:  # as the flight core: every other report, and the one before it when the fit is due
+            if fit.due:
+                fit.stash(report, 1.0)  # type: ignore[arg-type]
+        else:
+            out = fit.update(report, DT_S)  # type: ignore[arg-type]
+            if steady:
+                assert out is None  # no excitation: no lag, however the quantisation falls
         fit.push_command(cmd)  # type: ignore[arg-type]
         speed = [s + a * (1.04 * c - s) for s, c in zip(speed, cmd)]  # a pack 4 % above nominal
     assert fit.tau_s == pytest.approx(tau_s, rel=0.02)

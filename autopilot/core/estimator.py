@@ -259,15 +259,15 @@ class Estimator:
                     self._agree_s = 0.0
                     self.tilt_aligned = False
             else:
-                fade = g.accel_fade_in_s
-                ramp = self._trusted_s / fade if fade > 0.0 else 1.0
-                k = g.accel_gain_1_s * (ramp if ramp < 1.0 else 1.0)
+                fade, t = g.accel_fade_in_s, self._trusted_s
+                k = g.accel_gain_1_s if t >= fade else g.accel_gain_1_s * (t / fade)  # faded in: no division
             wx, wy, wz = wx + k * ex, wy + k * ey, wz + k * ez
             # The integral term: the correction's steady part is the gyro bias (module docstring). Not while
             # the error is large (an alignment, a recovery): that is attitude, and winding it into the bias
             # would turn the vehicle for seconds after.
-            if ex * ex + ey * ey + ez * ez < _BIAS_ERR_MAX2:
-                ki = (g.rest_bias_gain_1_s2 if motors_off else g.bias_gain_1_s2) * dt_s
+            ki = g.rest_bias_gain_1_s2 if motors_off else g.bias_gain_1_s2
+            if ki != 0.0 and ex * ex + ey * ey + ez * ez < _BIAS_ERR_MAX2:  # (in flight 0 by default: none)
+                ki *= dt_s
                 lim = g.gyro_bias_max_rad_s
                 bx, by, bz = bx - ki * ex, by - ki * ey, bz - ki * ez
                 self.gyro_bias_rad_s = (lim if bx > lim else (-lim if bx < -lim else bx),

@@ -124,6 +124,7 @@ class FlightCore:
         self._yaw_nm = 0.0
         self.motors = MotorModel(self.motor_config, self.vehicle.rotor_thrust_max_n)
         self._rpm_fit = RotorLagFit(self.motor_config.rpm_delay_steps)
+        self._report_skip = True  # the next ESC report is taken (every other one is: _rotor_report)
         self._arm_lag_estimate()
 
     def set_attitude_gains(self, gains: AttitudeLoopGains) -> None:
@@ -189,18 +190,27 @@ class FlightCore:
             self.altitude.reset()
 
     def _rotor_report(self, rotors: tuple[float, float, float, float], dt_s: float) -> None:
-        """ESC telemetry in: the notches move, the motor model follows the rotors and fits their lag."""
-        self.gyro_filters.set_rotor_speeds(rotors)
+        """ESC telemetry in, every other report (250 Hz at 500 Hz; PX4 reads DShot telemetry slower): the
+        notches move, the motor model follows the rotors and fits their lag. Between two, the model steps on
+        its own lag, which the fit keeps to the rotors' (a rotor at its torque limit moves a sixth of a
+        notch's width in a step); half the reports cost half as much, 2.5 % of a control step."""
         if self._lag_est is not None:  # the model follows the measured rotors now: back to the configured lag
             self._lag_est = None
             self.motors.set_config(self.motor_config)
+        fit = self._rpm_fit
+        skip = self._report_skip = not self._report_skip
+        if skip:
+            if fit.due:  # the fit takes two consecutive reports: this one and the next
+                fit.stash(rotors, self.motor_config.rotor_speed_max_rad_s)
+            return
+        self.gyro_filters.set_rotor_speeds(rotors)
         motors = self.motors
         frac = motors.observe_rad_s(rotors)
         # Any controller: the lead and the torque-limit clip are the motor model's, and a model that takes
         # lagging rotors for instant ones clips every command to a step's reach from the measured speed
         # (the PID told of no lag tumbled, RMS 8.6 rad/s, with ESC telemetry on).
         if frac is not None and self.motor_config.estimate_lag:
-            tau = self._rpm_fit.update(frac, dt_s)
+            tau = fit.update(frac, dt_s)
             now = motors.cfg.tau_s
             if tau is not None and abs(tau - now) > RPM_FIT_CHANGE * now:
                 motors.set_config(dataclasses.replace(self.motor_config, tau_s=tau))

@@ -79,7 +79,7 @@ class GyroFilter:
     """The chain for one gyro, and the low-pass's twin for the torque (module docstring)."""
 
     __slots__ = ("cfg", "_lp", "_g", "_t", "_nf", "_nf_s", "_b0_rpm", "_a2_rpm", "_c_min",
-                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_pending", "_lp_on", "_nf_on", "_skip", "_cache")
+                 "_rpm_s", "_rpm_coef", "delay_s", "_dt_s", "_pending", "_lp_on", "_nf_on", "_cache")
 
     def __init__(self, cfg: GyroFilterConfig) -> None:
         self.cfg = cfg
@@ -88,7 +88,6 @@ class GyroFilter:
         self.delay_s = 0.0
         self._lp = self._nf = (1.0, 0.0, 0.0, 0.0, 0.0)
         self._lp_on = self._nf_on = False
-        self._skip = True  # the first report moves the notches
         self._b0_rpm = self._a2_rpm = self._c_min = 0.0
         z = (0.0,) * 12  # DF1 state per axis: x[n-1], x[n-2], y[n-1], y[n-2]
         self._g = self._t = self._nf_s = z
@@ -150,11 +149,10 @@ class GyroFilter:
         return self._lp
 
     def set_rotor_speeds(self, speed_rad_s: Quad) -> None:
-        """Move the rotor notches to the reported speeds (one cosine per rotor), every other report: a rotor
-        at its torque limit moves ~2.5 Hz in a 2 ms step, a sixth of the notch's width."""
+        """Move the rotor notches to the reported speeds (one cosine per rotor). The flight core calls it every
+        other report: a rotor at its torque limit moves ~2.5 Hz in a 2 ms step, a sixth of the notch's width."""
         hm = self.cfg.rpm_harmonics
-        self._skip = not self._skip
-        if hm <= 0 or self._skip or self._dt_s <= 0.0:  # (no sample filtered yet: no rate to place them at)
+        if hm <= 0 or self._dt_s <= 0.0:  # (no sample filtered yet: no rate to place them at)
             return
         coef = self._rpm_coef
         c_min = self._c_min

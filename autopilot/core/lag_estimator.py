@@ -186,7 +186,7 @@ class RotorLagFit:
     have limited them, which is not lag.
     """
 
-    __slots__ = ("_cmds", "_prev", "_s", "_keep", "_dt_s", "tau_s", "_k")
+    __slots__ = ("_cmds", "_prev", "_s", "_keep", "_dt_s", "tau_s", "_k", "due")
 
     def __init__(self, delay_steps: int) -> None:
         self._cmds: list[tuple[float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0)] * (delay_steps + 1)
@@ -195,7 +195,10 @@ class RotorLagFit:
         self._keep = 0.0
         self._dt_s = -1.0
         self.tau_s: float | None = None  # None until the fit is determined
-        self._k = 0
+        self._k = 0  # steps since the last pair was fitted
+        # The flight core takes every other report (FlightCore._rotor_report); a pair is two consecutive
+        # ones, so when ``due`` it hands the report it skips to ``stash`` and the next to ``update``.
+        self.due = False
 
     def push_command(self, cmd: tuple[float, float, float, float]) -> None:
         """The command sent this step (after the report of this step was used)."""
@@ -203,13 +206,24 @@ class RotorLagFit:
         c.pop(0)
         c.append(cmd)
 
+    def stash(self, report_rad_s: tuple[float, float, float, float], speed_max_rad_s: float) -> None:
+        """The report before the next ``update``'s (rad/s, as fractions of ``speed_max_rad_s``): the pair's first."""
+        k = 1.0 / speed_max_rad_s
+        r1, r2, r3, r4 = report_rad_s
+        if math.isfinite(r1 + r2 + r3 + r4):
+            self._prev = (r1 * k, r2 * k, r3 * k, r4 * k)
+
     def update(self, report: tuple[float, float, float, float], dt_s: float) -> float | None:
-        """One report (speed fractions, ``delay_steps`` old); the fitted lag, or None while undetermined."""
+        """Every other report (speed fractions, ``delay_steps`` old); the fitted lag, or None while undetermined.
+        A pair enters the fit once in RPM_FIT_EVERY steps."""
         prev = self._prev
-        self._prev = report
-        self._k += 1
-        if prev is None or self._k < RPM_FIT_EVERY:
+        if prev is None:
+            self._k += 2
+            if self._k + 2 >= RPM_FIT_EVERY:
+                self.due = True
             return self.tau_s
+        self._prev = None
+        self.due = False
         self._k = 0
         if dt_s != self._dt_s:
             self._keep = math.exp(-dt_s * RPM_FIT_EVERY / RPM_FIT_MEMORY_S)
@@ -219,15 +233,28 @@ class RotorLagFit:
         k = self._keep
         suu, sur, srr, sud, srd = s[0] * k, s[1] * k, s[2] * k, s[3] * k, s[4] * k
         lim = RPM_FIT_STEP_MAX
-        for u, r, n in zip(u4, prev, report):
-            e = u - r
-            if -lim < e < lim and 0.0 < u < 1.0:
-                d = n - r
-                suu += u * u
-                sur += u * r
-                srr += r * r
-                sud += u * d
-                srd += r * d
+        # Per rotor, written out (a zip loop cost twice the arithmetic); unchained compares, which CPython 3.11
+        # specialises. A rotor enters when its command is near its speed and inside (0, 1).
+        u, r, n = u4[0], prev[0], report[0]
+        e = u - r
+        if -lim < e and e < lim and 0.0 < u and u < 1.0:
+            d = n - r
+            suu, sur, srr, sud, srd = suu + u * u, sur + u * r, srr + r * r, sud + u * d, srd + r * d
+        u, r, n = u4[1], prev[1], report[1]
+        e = u - r
+        if -lim < e and e < lim and 0.0 < u and u < 1.0:
+            d = n - r
+            suu, sur, srr, sud, srd = suu + u * u, sur + u * r, srr + r * r, sud + u * d, srd + r * d
+        u, r, n = u4[2], prev[2], report[2]
+        e = u - r
+        if -lim < e and e < lim and 0.0 < u and u < 1.0:
+            d = n - r
+            suu, sur, srr, sud, srd = suu + u * u, sur + u * r, srr + r * r, sud + u * d, srd + r * d
+        u, r, n = u4[3], prev[3], report[3]
+        e = u - r
+        if -lim < e and e < lim and 0.0 < u and u < 1.0:
+            d = n - r
+            suu, sur, srr, sud, srd = suu + u * u, sur + u * r, srr + r * r, sud + u * d, srd + r * d
         s[0], s[1], s[2], s[3], s[4] = suu, sur, srr, sud, srd
         # Normal equations of dr = a u - b r: [suu -sur; -sur srr] (a, b) = (sud, -srd).
         det = suu * srr - sur * sur
