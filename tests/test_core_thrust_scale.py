@@ -13,6 +13,12 @@ from autopilot.params.vehicle_file import default_vehicle
 
 DT_S = 0.002
 MASS_KG, G = 1.033, 9.81
+# Rotor commands whose max - min is 0, 0.05 and 0.5.
+EVEN, SPREAD_005, SPREAD_05 = (0.5, 0.5, 0.5, 0.5), (0.5, 0.55, 0.5, 0.5), (0.3, 0.8, 0.5, 0.5)
+
+
+def quad(total_n: float) -> tuple[float, float, float, float]:
+    return (0.25 * total_n,) * 4
 
 
 def fly(true_scale: float, seconds: float, vibration_m_s2: float = 0.0, seed: int = 1) -> ThrustScale:
@@ -26,7 +32,7 @@ def fly(true_scale: float, seconds: float, vibration_m_s2: float = 0.0, seed: in
             + 0.05 * rng.gauss(0.0, 1.0)
         est.update(az if k else math.nan, DT_S)
         t_prev = MASS_KG * G * (1.0 + 0.5 * math.sin(2 * math.pi * 1.5 * t))
-        est.push_thrust(t_prev, 0.05)
+        est.push_thrust(quad(t_prev), SPREAD_005)
     return est
 
 
@@ -40,16 +46,16 @@ def test_the_scale_is_found_in_a_tenth_of_a_second_through_vibration(true_scale)
 def test_idle_a_flip_and_its_differential_are_left_out_and_wild_values_clamped():
     est = ThrustScale(MASS_KG, G)
     for _ in range(500):  # idle on the ground: 0.1 m g modelled, the accelerometer sees gravity
-        est.push_thrust(0.1 * MASS_KG * G, 0.0)
+        est.push_thrust(quad(0.1 * MASS_KG * G), EVEN)
         est.update(-G, DT_S)
     for _ in range(500):  # a flip: 0.8 g measured for 1 g modelled, but turning, or the rotors told apart
-        est.push_thrust(MASS_KG * G, 0.0)
-        est.update(-0.8 * G, DT_S, 26.0 ** 2)
-        est.push_thrust(MASS_KG * G, 0.5)
+        est.push_thrust(quad(MASS_KG * G), EVEN)
+        est.update(-0.8 * G, DT_S, (0.0, 26.0, 0.0))
+        est.push_thrust(quad(MASS_KG * G), SPREAD_05)
         est.update(-0.8 * G, DT_S)
     assert est.scale == 1.0
     for _ in range(500):  # a rotor failure or a mount gone: the accelerometer says 5x
-        est.push_thrust(MASS_KG * G, 0.0)
+        est.push_thrust(quad(MASS_KG * G), EVEN)
         est.update(-5.0 * G, DT_S)
     assert est.scale == SCALE_LIMITS[1]
     est.reset()

@@ -232,8 +232,7 @@ class FlightCore:
         est = self.estimator
         est.update(g, a, imu.baro_alt_m, dt_s, not sp.motors_on, elapsed_s, imu.gps_alt_m)
         # Learnt clear of the ground only: a spooling-up vehicle has left "landed" but the ground holds it up.
-        scale = self.thrust_scale.update(a[2], dt_s, g[0] * g[0] + g[1] * g[1] + g[2] * g[2], sp.clear_of_ground) \
-            if self.thrust_scale_en else 1.0
+        scale = self.thrust_scale.update(a[2], dt_s, g, sp.clear_of_ground) if self.thrust_scale_en else 1.0
         ref = self.reference
         ref_dt = dt_s if elapsed_s is None else elapsed_s
         if sp.ref is _RATE:  # members, so identity: an IntEnum == is a generic compare
@@ -287,7 +286,7 @@ class FlightCore:
         # No lead near the ground (airmode off): from stopped rotors a one-step lead
         # would kick full throttle at arming.
         cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
-        self.thrust_scale.push_thrust(thrusts[0] + thrusts[1] + thrusts[2] + thrusts[3], max(cmd) - min(cmd))
+        self.thrust_scale.push_thrust(thrusts, cmd)
         if rotors is not None:
             self._rpm_fit.push_command(cmd)
         elif lag_est is not None:
