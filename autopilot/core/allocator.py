@@ -55,7 +55,8 @@ class Allocator:
     The symmetry halves the per-rotor arithmetic.
     """
 
-    __slots__ = ("_r1x", "_r1y", "_r3x", "_r3y", "_px", "_py", "_qx", "_qy", "_km", "_tmax", "_lo0", "_hi0")
+    __slots__ = ("_r1x", "_r1y", "_r3x", "_r3y", "_px", "_py", "_qx", "_qy", "_km", "_tmax", "_lo0", "_hi0",
+                 "_inv_tmax")
 
     def __init__(self, vehicle: Vehicle) -> None:
         lay = vehicle.layout
@@ -65,6 +66,7 @@ class Allocator:
         self._tmax = vehicle.rotor_thrust_max_n
         self._lo0 = (0.0, 0.0, 0.0, 0.0)
         self._hi0 = (self._tmax,) * 4
+        self._inv_tmax = 1.0 / self._tmax  # (a division costs five products: CPython 3.11 does not specialise it)
 
     @property
     def rotor_thrust_max_n(self) -> float:
@@ -97,7 +99,11 @@ class Allocator:
         r3 = self._r3x * tx + self._r3y * ty
         r2, r4 = -r1, -r3
         saturated = False
-        c_lo, c_hi = _span(l1 - r1, l2 - r2, l3 - r3, l4 - r4, h1 - r1, h2 - r2, h3 - r3, h4 - r4)
+        # The collectives that fit (_span, written out: it runs every step): max of lo_i - r_i, min of hi_i - r_i.
+        a1, a2, a3, a4, b1, b2, b3, b4 = l1 - r1, l2 - r2, l3 - r3, l4 - r4, h1 - r1, h2 - r2, h3 - r3, h4 - r4
+        c_lo, lo2, c_hi, hi2 = (a2 if a2 > a1 else a1), (a4 if a4 > a3 else a3), (b2 if b2 < b1 else b1), \
+            (b4 if b4 < b3 else b3)
+        c_lo, c_hi = (lo2 if lo2 > c_lo else c_lo), (hi2 if hi2 < c_hi else c_hi)
         if c_lo > c_hi:
             # No collective fits: the largest k < 1 with lo_i - k r_i <= hi_j - k r_j for all pairs.
             # Pair (a, b), d = r_b - r_a: d > 0 meets at (hi_b - lo_a) / d, d < 0 at (hi_a - lo_b) / -d.
@@ -177,7 +183,7 @@ class Allocator:
         t2 = 0.0 if t2 < 0.0 else (tmax if t2 > tmax else t2)
         t3 = 0.0 if t3 < 0.0 else (tmax if t3 > tmax else t3)
         t4 = 0.0 if t4 < 0.0 else (tmax if t4 > tmax else t4)
-        inv = 1.0 / tmax
+        inv = self._inv_tmax
         sq = math.sqrt
         d12, d34 = t1 - t2, t3 - t4
         delivered = (-(self._py * d12 + self._qy * d34), self._px * d12 + self._qx * d34,

@@ -30,9 +30,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from autopilot.core.eso_tone import AxisModel, current_gains, third_order_axis, tone_axis
+from autopilot.core.eso_tone import AxisModel, observer_gains, third_order_axis, tone_axis
 from autopilot.core.frames import ZERO3, Vec3
 
 
@@ -49,18 +47,6 @@ class EsoGains:
     tone_lag_s: float = 0.0
 
 
-def observer_gains(order: int, bandwidth_rad_s: float, dt_s: float) -> tuple[float, ...]:
-    """Current-estimator gains placing all poles at exp(-w_o dt) (scaled model; eso_tone.current_gains)."""
-    dt = dt_s
-    if order == 2:
-        a = np.array([[1.0, dt], [0.0, 1.0]])
-    elif order == 3:
-        a = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
-    else:
-        raise ValueError(f"ESO order must be 2 or 3, got {order}")
-    return tuple(float(x) for x in current_gains(a, math.exp(-bandwidth_rad_s * dt_s)))
-
-
 GAIN_CACHE_MAX = 16
 NO_TONES = (0.0, 0.0, 0.0)
 
@@ -68,7 +54,7 @@ NO_TONES = (0.0, 0.0, 0.0)
 class Eso:
     """Three decoupled observers (roll, pitch, yaw) in plain floats."""
 
-    __slots__ = ("_inertia", "_inv_j", "_gains", "_l", "_dt_s", "rate_hat", "_zs", "_zds", "_tau_input",
+    __slots__ = ("_inertia", "_inv_j", "_gains", "_l", "_dt_s", "rate_hat", "_zs", "_zds", "tau_input_nm",
                  "_horizon_s", "zeta_hat_nm", "_gain_cache", "rate_ahead_rad_s", "predicts_rate", "_zdds",
                  "tones_rad_s", "_models", "_model_cache")
 
@@ -94,7 +80,7 @@ class Eso:
         self.tones_rad_s = NO_TONES  # per axis, the tone modelled (rad/s; 0: none): set_tones sets it
         self._models: tuple[AxisModel, ...] | None = None
         self._model_cache: dict[tuple[float, float], AxisModel] = {}
-        self._tau_input: Vec3 = ZERO3
+        self.tau_input_nm: Vec3 = ZERO3  # the torque acting over the coming interval: push_delivered sets it
         # zeta^ (N m), kept as a value: read every step for telemetry and the flight log.
         self.zeta_hat_nm: Vec3 = ZERO3
 
@@ -140,11 +126,11 @@ class Eso:
         self._zdds = [0.0, 0.0, 0.0]
         self.tones_rad_s = NO_TONES
         self._models = None
-        self._tau_input = ZERO3
+        self.tau_input_nm = ZERO3
 
     def set_inertia(self, inertia_kg_m2: Vec3) -> None:
         """A new J (inertia_estimate.py) at a step boundary: z = w_dot - tau / J re-expressed, w_dot carried over."""
-        old, t, zs = self._inv_j, self._tau_input, self._zs
+        old, t, zs = self._inv_j, self.tau_input_nm, self._zs
         inv = (1.0 / inertia_kg_m2[0], 1.0 / inertia_kg_m2[1], 1.0 / inertia_kg_m2[2])
         for i in range(3):
             zs[i] += t[i] * (old[i] - inv[i])
@@ -212,7 +198,7 @@ class Eso:
             self._models = None
         if self.tones_rad_s != NO_TONES:
             return self._update_tones(rate_meas_rad_s, dt_s)
-        tx, ty, tz = self._tau_input
+        tx, ty, tz = self.tau_input_nm
         ix, iy, iz = self._inv_j
         wx, wy, wz = self.rate_hat
         mx, my, mz = rate_meas_rad_s
@@ -261,36 +247,43 @@ class Eso:
         return ((z0 + k * d0) * jx, (z1 + k * d1) * jy, (z2 + k * d2) * jz)
 
     def _update_tones(self, meas: Vec3, dt_s: float) -> Vec3:
-        """``update`` with a tone on some axis: each axis its own model (eso_tone), in a loop."""
+        """``update`` with a tone on some axis: each axis its own model (eso_tone), written out per axis."""
         models = self._models
         if models is None:
             models = self._models = tuple(self._axis_model(self.tones_rad_s[i], dt_s) for i in range(3))
         zs, zds, zdds = self._zs, self._zds, self._zdds
-        w_new, z_c = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
-        u = [self._tau_input[i] * self._inv_j[i] for i in range(3)]
-        for i in range(3):
-            a01, a02, a03, a12, a13, a22, a23, a32, a33, l1, l2, l3, l4, k_d, k_dd = models[i]  # unpacked: cheaper
-            z, zd, zdd = zs[i], zds[i], zdds[i]
-            pw = self.rate_hat[i] + dt_s * u[i] + a01 * z + a02 * zd + a03 * zdd
-            e = meas[i] - pw
-            nz = z + a12 * zd + a13 * zdd + l2 * e
-            nzd = a22 * zd + a23 * zdd + l3 * e
-            nzdd = a32 * zd + a33 * zdd + l4 * e
-            w_new[i] = pw + l1 * e
-            zs[i], zds[i], zdds[i] = nz, nzd, nzdd
-            z_c[i] = nz + k_d * nzd + k_dd * nzdd
-        if not math.isfinite(sum(w_new) + sum(z_c) + sum(zdds)):
-            self.reset(meas if math.isfinite(sum(meas)) else ZERO3)
+        (tx, ty, tz), (ix, iy, iz), (rx, ry, rz), (mx, my, mz) = self.tau_input_nm, self._inv_j, self.rate_hat, meas
+        ux, uy, uz = tx * ix, ty * iy, tz * iz
+        a01, a02, a03, a12, a13, a22, a23, a32, a33, l1, l2, l3, l4, k_d, k_dd = models[0]
+        z, zd, zdd = zs[0], zds[0], zdds[0]
+        pw = rx + dt_s * ux + a01 * z + a02 * zd + a03 * zdd
+        e = mx - pw
+        z0, d0, dd0 = z + a12 * zd + a13 * zdd + l2 * e, a22 * zd + a23 * zdd + l3 * e, a32 * zd + a33 * zdd + l4 * e
+        w0, c0 = pw + l1 * e, z0 + k_d * d0 + k_dd * dd0
+        a01, a02, a03, a12, a13, a22, a23, a32, a33, l1, l2, l3, l4, k_d, k_dd = models[1]
+        z, zd, zdd = zs[1], zds[1], zdds[1]
+        pw = ry + dt_s * uy + a01 * z + a02 * zd + a03 * zdd
+        e = my - pw
+        z1, d1, dd1 = z + a12 * zd + a13 * zdd + l2 * e, a22 * zd + a23 * zdd + l3 * e, a32 * zd + a33 * zdd + l4 * e
+        w1, c1 = pw + l1 * e, z1 + k_d * d1 + k_dd * dd1
+        a01, a02, a03, a12, a13, a22, a23, a32, a33, l1, l2, l3, l4, k_d, k_dd = models[2]
+        z, zd, zdd = zs[2], zds[2], zdds[2]
+        pw = rz + dt_s * uz + a01 * z + a02 * zd + a03 * zdd
+        e = mz - pw
+        z2, d2, dd2 = z + a12 * zd + a13 * zdd + l2 * e, a22 * zd + a23 * zdd + l3 * e, a32 * zd + a33 * zdd + l4 * e
+        w2, c2 = pw + l1 * e, z2 + k_d * d2 + k_dd * dd2
+        zs[0], zs[1], zs[2], zds[0], zds[1], zds[2], zdds[0], zdds[1], zdds[2] = z0, z1, z2, d0, d1, d2, dd0, dd1, dd2
+        if not math.isfinite(w0 + w1 + w2 + c0 + c1 + c2 + dd0 + dd1 + dd2):
+            self.reset(meas if math.isfinite(mx + my + mz) else ZERO3)
             return self.zeta_for_control_nm()
-        self.rate_hat = (w_new[0], w_new[1], w_new[2])
+        self.rate_hat = (w0, w1, w2)
         if self.predicts_rate:
             d = self._gains.measurement_delay_s
-            self.rate_ahead_rad_s = (w_new[0] + d * (u[0] + zs[0]), w_new[1] + d * (u[1] + zs[1]),
-                                     w_new[2] + d * (u[2] + zs[2]))
-        j = self._inertia
-        self.zeta_hat_nm = (zs[0] * j[0], zs[1] * j[1], zs[2] * j[2])
-        return (z_c[0] * j[0], z_c[1] * j[1], z_c[2] * j[2])
+            self.rate_ahead_rad_s = (w0 + d * (ux + z0), w1 + d * (uy + z1), w2 + d * (uz + z2))
+        jx, jy, jz = self._inertia
+        self.zeta_hat_nm = (z0 * jx, z1 * jy, z2 * jz)
+        return (c0 * jx, c1 * jy, c2 * jz)
 
     def push_delivered(self, torque_nm: Vec3) -> None:
         """Record the torque that will act over the coming interval (input to the next update)."""
-        self._tau_input = torque_nm
+        self.tau_input_nm = torque_nm

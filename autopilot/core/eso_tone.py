@@ -91,3 +91,15 @@ def tone_axis(dt_s: float, bandwidth_rad_s: float, tone_rad_s: float, horizon_s:
     return AxisModel(float(a[0, 1]), float(a[0, 2]), float(a[0, 3]), float(a[1, 2]), float(a[1, 3]),
                      float(a[2, 2]), float(a[2, 3]), float(a[3, 2]), float(a[3, 3]),
                      float(lg[0]), float(lg[1]), float(lg[2]), float(lg[3]), k_d, k_dd)
+
+
+def observer_gains(order: int, bandwidth_rad_s: float, dt_s: float) -> tuple[float, ...]:
+    """Current-estimator gains placing all poles at exp(-w_o dt) (scaled model; ``current_gains``)."""
+    dt = dt_s
+    if order == 2:
+        a = np.array([[1.0, dt], [0.0, 1.0]])
+    elif order == 3:
+        a = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    else:
+        raise ValueError(f"ESO order must be 2 or 3, got {order}")
+    return tuple(float(x) for x in current_gains(a, math.exp(-bandwidth_rad_s * dt_s)))

@@ -190,27 +190,18 @@ class FlightCore:
             self.altitude.reset()
 
     def _rotor_report(self, rotors: tuple[float, float, float, float], dt_s: float) -> None:
-        """ESC telemetry in, every other report (250 Hz at 500 Hz; PX4 reads DShot telemetry slower): the
-        notches move, the motor model follows the rotors and fits their lag. Between two, the model steps on
-        its own lag, which the fit keeps to the rotors' (a rotor at its torque limit moves a sixth of a
-        notch's width in a step); half the reports cost half as much, 2.5 % of a control step."""
+        """ESC telemetry in, every other report (``step`` skips the others, 2.5 % of a step; the model steps on
+        its fitted lag between): the notches move, the motor model follows the rotors and fits their lag."""
         if self._lag_est is not None:  # the model follows the measured rotors now: back to the configured lag
             self._lag_est = None
             self.motors.set_config(self.motor_config)
-        fit = self._rpm_fit
-        skip = self._report_skip = not self._report_skip
-        if skip:
-            if fit.due:  # the fit takes two consecutive reports: this one and the next
-                fit.stash(rotors, self.motor_config.rotor_speed_max_rad_s)
-            return
         self.gyro_filters.set_rotor_speeds(rotors)
         motors = self.motors
         frac = motors.observe_rad_s(rotors)
-        # Any controller: the lead and the torque-limit clip are the motor model's, and a model that takes
-        # lagging rotors for instant ones clips every command to a step's reach from the measured speed
-        # (the PID told of no lag tumbled, RMS 8.6 rad/s, with ESC telemetry on).
+        # Any controller: the lead and the torque-limit clip are the motor model's, and a model that takes lagging
+        # rotors for instant ones clips every command to a step's reach (the PID told of no lag tumbled, RMS 8.6).
         if frac is not None and self.motor_config.estimate_lag:
-            tau = fit.update(frac, dt_s)
+            tau = self._rpm_fit.update(frac, dt_s)
             now = motors.cfg.tau_s
             if tau is not None and abs(tau - now) > RPM_FIT_CHANGE * now:
                 motors.set_config(dataclasses.replace(self.motor_config, tau_s=tau))
@@ -221,8 +212,7 @@ class FlightCore:
         q_d advance over all of it, so both stay in vehicle time; the observer, the law and the motor model
         step ``dt_s``, the longest step their discretisations are tuned for."""
         g, a = imu.gyro_rad_s, imu.accel_m_s2
-        # A sum is finite only when every term is (see frames.is_finite3): one check for six values.
-        # (Comparisons on the hot path are not chained: CPython 3.11 specialises only unchained ones.)
+        # A sum is finite only when every term is (frames.is_finite3); unchained compares (CPython 3.11 specialises).
         if not (DT_MIN_S <= dt_s and dt_s <= DT_MAX_S) or not math.isfinite(g[0] + g[1] + g[2] + a[0] + a[1] + a[2]):
             # A bad sample never reaches the estimator or the motors.
             est = self.estimator
@@ -246,7 +236,11 @@ class FlightCore:
         if rotors is not None:
             if self._reorder:
                 rotors = self._layout.to_canonical(rotors)
-            self._rotor_report(rotors, dt_s)
+            skip = self._report_skip = not self._report_skip
+            if not skip:  # 250 Hz at 500 Hz: PX4 reads DShot telemetry slower
+                self._rotor_report(rotors, dt_s)
+            elif self._rpm_fit.due:  # the lag fit takes two consecutive reports: this one and the next
+                self._rpm_fit.stash(rotors, self.motor_config.rotor_speed_max_rad_s)
         g_f = filters.gyro(g, dt_s, est.gyro_bias_rad_s)  # the rate loop's gyro without the estimated bias
         lag_est = self._lag_est
         if lag_est is not None:
@@ -274,17 +268,14 @@ class FlightCore:
         lead = sp.airmode
         if sp.motors_on:
             bounds, yaw_alpha = motors.plan(dt_s, lead)
-            # Yaw is not led: a rotor's spin-up reaction torque (J_r dOmega/dt) is
-            # tens of times its drag torque, so a one-step lead on the yaw split
-            # turns the yaw loop into a two-sample limit cycle. The yaw share is
-            # slowed so drag plus reaction deliver what the law asks
-            # (autopilot/core/motor_model.py, yaw_share_alpha).
+            # Yaw is not led: a rotor's spin-up reaction torque (J_r dOmega/dt) is tens of times its drag torque,
+            # so a one-step lead on the yaw split turns the yaw loop into a two-sample limit cycle. The yaw share
+            # is slowed so drag plus reaction deliver what the law asks (motor_model.py, yaw_share_alpha).
             self._yaw_nm += yaw_alpha * (motors.yaw_gain * torque[2] - self._yaw_nm)
             alloc = self.allocator.allocate(thrust / scale, (torque[0], torque[1], self._yaw_nm), bounds, lead)
         else:
             alloc = Allocation(MOTORS_OFF, 0.0, ZERO3, False)
-        # No lead near the ground (airmode off): from stopped rotors a one-step lead
-        # would kick full throttle at arming.
+        # No lead near the ground (airmode off): from stopped rotors a one-step lead would kick full throttle.
         cmd, thrusts, yaw_react_nm = motors.command(alloc.motor_cmd, dt_s, lead)
         self.thrust_scale.push_thrust(thrusts, cmd)
         if rotors is not None:

@@ -31,6 +31,7 @@ rotor flown as instant tumbled (RMS 10-25 rad/s).
 from __future__ import annotations
 
 import math
+from collections import deque
 
 from autopilot.core.frames import Vec3
 from autopilot.core.gyro_filter import lowpass_coefficients
@@ -189,7 +190,8 @@ class RotorLagFit:
     __slots__ = ("_cmds", "_prev", "_s", "_keep", "_dt_s", "tau_s", "_k", "due")
 
     def __init__(self, delay_steps: int) -> None:
-        self._cmds: list[tuple[float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0)] * (delay_steps + 1)
+        self._cmds: deque[tuple[float, float, float, float]] = deque([(0.0, 0.0, 0.0, 0.0)] * (delay_steps + 1),
+                                                                     maxlen=delay_steps + 1)
         self._prev: tuple[float, float, float, float] | None = None
         self._s = [0.0] * 5  # sum u^2, u r, r^2, u dr, r dr
         self._keep = 0.0
@@ -202,9 +204,7 @@ class RotorLagFit:
 
     def push_command(self, cmd: tuple[float, float, float, float]) -> None:
         """The command sent this step (after the report of this step was used)."""
-        c = self._cmds
-        c.pop(0)
-        c.append(cmd)
+        self._cmds.append(cmd)  # (bounded: the oldest drops out)
 
     def stash(self, report_rad_s: tuple[float, float, float, float], speed_max_rad_s: float) -> None:
         """The report before the next ``update``'s (rad/s, as fractions of ``speed_max_rad_s``): the pair's first."""

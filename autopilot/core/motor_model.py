@@ -66,11 +66,13 @@ class MotorModel:
 
     __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n",
                  "_static_bounds", "_deadbeat", "_react_k", "_yaw_k", "_yaw_tau_min_s", "_limited", "_up",
-                 "_down", "_drag", "_history", "yaw_gain")
+                 "_down", "_drag", "_history", "yaw_gain", "_k3", "_inv_speed_max")
 
     def __init__(self, cfg: MotorModelConfig, thrust_max_n: float) -> None:
         self.cfg = cfg
         self._thrust_max_n = thrust_max_n
+        self._k3 = thrust_max_n / 3.0  # the mean thrust's factor (command)
+        self._inv_speed_max = 1.0 / cfg.rotor_speed_max_rad_s if cfg.rotor_speed_max_rad_s > 0.0 else 0.0
         self._speed: Quad = (0.0, 0.0, 0.0, 0.0)
         self._queue: deque[tuple[Quad, float]] = deque()
         self._dt_s = -1.0
@@ -85,6 +87,7 @@ class MotorModel:
         self.reset((0.0, 0.0, 0.0, 0.0))
 
     def set_config(self, cfg: MotorModelConfig) -> None:
+        self._inv_speed_max = 1.0 / cfg.rotor_speed_max_rad_s if cfg.rotor_speed_max_rad_s > 0.0 else 0.0
         if cfg.delay_steps != self.cfg.delay_steps or cfg.rpm_delay_steps != self.cfg.rpm_delay_steps:
             self.cfg = cfg
             self.reset(self._speed)
@@ -184,7 +187,7 @@ class MotorModel:
         r1, r2, r3, r4 = speed_rad_s
         if not math.isfinite(r1 + r2 + r3 + r4):
             return None
-        k = 1.0 / self.cfg.rotor_speed_max_rad_s
+        k = self._inv_speed_max
         r1, r2, r3, r4 = frac = (r1 * k, r2 * k, r3 * k, r4 * k)
         h = self._history
         if len(h) == 1:  # the usual one-sample-old report, ``observe`` written out (every step)
@@ -287,7 +290,7 @@ class MotorModel:
         else:
             # Lagging rotors move through the interval: mean of T_max m^2 along the way.
             # (m^2 + m n + n^2) as m (m + n) + n^2: one product fewer.
-            k3 = t / 3.0
+            k3 = self._k3
             thrusts = (k3 * (m1 * (m1 + n1) + n1 * n1), k3 * (m2 * (m2 + n2) + n2 * n2),
                        k3 * (m3 * (m3 + n3) + n3 * n3), k3 * (m4 * (m4 + n4) + n4 * n4))
             # The motor torque that spins a rotor up reacts on the body, along its drag

@@ -116,7 +116,7 @@ class AdrcRateController:
                            zeta, self.inertia_kg_m2, self.torque_max_nm, self.gains)
 
     def push_delivered(self, allocated_nm: Vec3, acting_nm: Vec3) -> None:
-        self.eso.push_delivered(acting_nm)
+        self.eso.tau_input_nm = acting_nm  # Eso.push_delivered's one store, without its call (every step)
 
     def reset(self, rate_rad_s: Vec3) -> None:
         self.eso.reset(rate_rad_s)
