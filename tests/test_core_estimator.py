@@ -106,14 +106,16 @@ def test_accel_correction_is_gated_off_at_high_body_rate():
 def test_accel_correction_fades_in_after_the_gate_reopens():
     est = Estimator(dataclasses.replace(GAINS, accel_fade_in_s=1.0))
     est.reset_attitude(q_from_euler(math.radians(10.0), 0.0, 0.0))
-    est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, None, DT_S)
+    for _ in range(2):  # in flight the correction takes every other sample, for two
+        est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, None, DT_S)
     first = abs(math.radians(10.0) - tilt_rad(est.q))
     for _ in range(round(1.0 / DT_S)):
         est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, None, DT_S)
     before = tilt_rad(est.q)
-    est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, None, DT_S)
+    for _ in range(2):
+        est.update((0.0, 0.0, 0.0), LEVEL_ACCEL, None, DT_S)
     full = abs(before - tilt_rad(est.q))
-    # One sample in, the correction is a small fraction of its full strength (whatever its sign).
+    # Two samples in, the correction is a small fraction of its full strength (whatever its sign).
     assert 0.0 < first < 0.01 * full
 
 

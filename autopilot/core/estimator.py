@@ -8,24 +8,22 @@ or in a hard manoeuvre, so it is gated off when |a| is far from g or the body ra
 Rotor vibration: the tilt correction and the |a| trust gate read the accelerometer through a low-pass
 (``accel_cutoff_hz``; autopilot/core/accel_lowpass.py says which and why). The vertical channel integrates the
 raw accelerometer: vibration averages out in the integral, and a filter's lag would change altitude hold.
+In flight the gate and the correction take every other sample of the low-pass, each standing for two (twice
+the gain and the time): the correction runs at 0.2 1/s behind a 10 Hz filter, and this halves their cost.
+On the ground (motors off, or aligning) every sample: the alignment times its agreement by them.
 
-Alignment on the ground (``motors_off``: the daemon disarmed, so the
-accelerometer sees gravity alone):
+Alignment on the ground (``motors_off``: the daemon disarmed, so the accelerometer sees gravity alone):
 
-- for the first ``align_window_s`` the tilt is the running mean of the
-  accelerometer (yaw integrated from the gyro), recomputed each sample; at the
-  end the low-pass is started at the mean, so it has no transient to settle.
-  A window that sees a sample with the motors on ends there (an airborne start
-  without ``reset_attitude``: the single-sample tilt, as before);
-- then the correction runs at ``rest_gain_1_s`` (no fade-in) instead of
-  ``accel_gain_1_s``;
-- ``tilt_aligned`` turns true once the filtered accel has agreed with the
-  estimate's "up" within ``align_tol_rad`` for ``align_hold_s`` (PX4's tilt
-  alignment; arming waits for it). With the motors off it is re-checked every
-  sample, so a vehicle moved or knocked on the ground must settle again; with
-  the motors on it is left as it was (in flight the accel is not gravity).
-  ``reset_attitude`` (an airborne start: a vehicle that aligned on the ground
-  and flew since) marks it aligned.
+- for the first ``align_window_s`` the tilt is the running mean of the accelerometer (yaw integrated from the
+  gyro), recomputed each sample; at the end the low-pass is started at the mean, so it has no transient to
+  settle. A window that sees a sample with the motors on ends there (an airborne start without
+  ``reset_attitude``: the single-sample tilt, as before);
+- then the correction runs at ``rest_gain_1_s`` (no fade-in) instead of ``accel_gain_1_s``;
+- ``tilt_aligned`` turns true once the filtered accel has agreed with the estimate's "up" within
+  ``align_tol_rad`` for ``align_hold_s`` (PX4's tilt alignment; arming waits for it). With the motors off it
+  is re-checked every sample, so a vehicle moved or knocked on the ground must settle again; with the motors
+  on it is left as it was (in flight the accel is not gravity). ``reset_attitude`` (an airborne start: a
+  vehicle that aligned on the ground and flew since) marks it aligned.
 
 Gyro bias: the Mahony integral term, ``gyro_bias_rad_s``, taken off the gyro here and, by the flight core,
 off the rate loop's. With the motors off the vehicle is still and the correction's steady part is the bias
@@ -78,7 +76,7 @@ class Estimator:
     __slots__ = ("gains", "q", "_prev_gyro", "z_m", "vz_m_s", "_initialised", "_z_initialised", "accel_trusted",
                  "_trusted_s", "height", "_aligning", "_align_s", "_align_n", "_align_sum", "_filt_dt",
                  "_b0", "_a1", "_a2", "_coefs", "_filt", "tilt_aligned", "_agree_s", "_align_tol_sin2", "_err",
-                 "_err_alpha", "gyro_bias_rad_s")
+                 "_err_alpha", "gyro_bias_rad_s", "_gate_skip")
 
     def __init__(self, gains: EstimatorGains) -> None:
         self.gains = gains
@@ -98,15 +96,15 @@ class Estimator:
         self._filt_dt = -1.0  # the coefficients' dt: recomputed only when dt changes
         self._b0, self._a1, self._a2 = 1.0, 0.0, 0.0
         self._coefs: dict[float, tuple[float, float, float]] = {}  # per dt seen: a lossy link alternates a few
-        # Low-pass state (direct form I): per axis the last two inputs and outputs, x y z; None: start at the
-        # next sample. Direct form I keeps signals, not a mix of them and the coefficients, so a new dt (a lost
-        # sample) leaves a filter at rest where it is: the transposed form's state jumps by (b0' - b0) x.
+        # Low-pass state (direct form I): per axis the last two inputs and outputs, x y z; None: start at the next
+        # sample. DF I keeps signals, so a new dt (a lost sample) leaves a filter at rest where it is.
         self._filt: tuple[float, ...] | None = None
         self.tilt_aligned = False  # the arming check: PX4's tilt alignment
         self._agree_s = 0.0
         self._err: Vec3 | None = None  # m x p smoothed over align_hold_s (the check's, at rest only)
         self._err_alpha = 1.0
         self.gyro_bias_rad_s: Vec3 = (0.0, 0.0, 0.0)  # the integral term; subtracted from the gyro
+        self._gate_skip = False  # in flight: the next sample skips the trust gate and the correction
         s_tol = math.sin(min(gains.align_tol_rad, 0.5 * math.pi))
         self._align_tol_sin2 = s_tol * s_tol
 
@@ -139,12 +137,9 @@ class Estimator:
         return True
 
     def reset_vertical(self, z_m: float, vz_m_s: float = 0.0) -> None:
-        self.z_m = z_m
-        self.vz_m_s = vz_m_s
-        self._z_initialised = True
+        self.z_m, self.vz_m_s, self._z_initialised = z_m, vz_m_s, True
 
-    def _tilt_from_accel(self, accel: Vec3, yaw_rad: float) -> Quat:
-        # The attitude with this yaw whose body z matches -accel.
+    def _tilt_from_accel(self, accel: Vec3, yaw_rad: float) -> Quat:  # with this yaw, body z along -accel
         ax, ay, az = accel
         roll = math.atan2(-ay, -az)
         pitch = math.atan2(ax, math.sqrt(ay * ay + az * az))
@@ -218,81 +213,85 @@ class Estimator:
         fy = b0 * (ay + x1y + x1y + x2y) - a1 * y1y - a2 * y2y
         fz = b0 * (az + x1z + x1z + x2z) - a1 * y1z - a2 * y2z
         self._filt = (ax, x1x, fx, y1x, ay, x1y, fy, y1y, az, x1z, fz, y1z)
-        f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
-        gate = g.rate_gate_rad_s
-        band = g.accel_trust_band_g
-        dev = f_norm / g.gravity_m_s2 - 1.0
-        trusted = -band < dev and dev < band and gx * gx + gy * gy + gz * gz < gate * gate
-        self.accel_trusted = trusted
-        # A thrust-only accelerometer cannot tell tilt from horizontal
-        # acceleration; after a maneuver, the fade-in keeps the correction from
-        # dragging a still-tilted estimate to level before the vehicle is.
-        if trusted and not self._aligning:
-            self._trusted_s += dt_s
-            # Measured up vs the up the current estimate predicts, both in body (Mahony).
-            # The specific force at rest points up (away from gravity): it is the measured "up".
-            inv = 1.0 / f_norm
-            mx, my, mz = fx * inv, fy * inv, fz * inv
-            # Predicted up in body: -R(q)^T e3, the negated third row of R (eq 3).
-            qw, qx, qy, qz = self.q
-            px = -2.0 * (qx * qz - qw * qy)
-            py = -2.0 * (qy * qz + qw * qx)
-            pz = -(1.0 - 2.0 * (qx * qx + qy * qy))
-            ex, ey, ez = my * pz - mz * py, mz * px - mx * pz, mx * py - my * px
-            if motors_off:
-                # On the ground, rotors stopped: gravity alone, so correct fast, and check the agreement:
-                # |m x p| = sin of the angle between them (m . p > 0: the near one), m x p averaged over
-                # the hold time first, so what is left of a vibration's ripple averages out.
-                k = g.rest_gain_1_s
-                e = self._err
-                if e is None:
-                    cx, cy, cz = ex, ey, ez
+        # In flight the trust gate and the correction take every other sample, each for two (module docstring).
+        ground = motors_off or self._aligning
+        skip = self._gate_skip and not ground
+        self._gate_skip = not ground and not skip
+        if not skip:
+            m = 1.0 if ground else 2.0
+            dt_c = m * dt_s
+            f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+            gate = g.rate_gate_rad_s
+            band = g.accel_trust_band_g
+            dev = f_norm / g.gravity_m_s2 - 1.0
+            trusted = -band < dev and dev < band and gx * gx + gy * gy + gz * gz < gate * gate
+            self.accel_trusted = trusted
+            # A thrust-only accelerometer cannot tell tilt from horizontal acceleration; after a maneuver, the
+            # fade-in keeps the correction from dragging a still-tilted estimate to level before the vehicle is.
+            if trusted and not self._aligning:
+                self._trusted_s += dt_c
+                # Measured up vs the up the estimate predicts, both in body (Mahony); the specific force at rest
+                # points up (away from gravity): it is the measured "up".
+                inv = 1.0 / f_norm
+                mx, my, mz = fx * inv, fy * inv, fz * inv
+                # Predicted up in body: -R(q)^T e3, the negated third row of R (eq 3).
+                qw, qx, qy, qz = self.q
+                px = -2.0 * (qx * qz - qw * qy)
+                py = -2.0 * (qy * qz + qw * qx)
+                pz = -(1.0 - 2.0 * (qx * qx + qy * qy))
+                ex, ey, ez = my * pz - mz * py, mz * px - mx * pz, mx * py - my * px
+                if motors_off:
+                    # On the ground, rotors stopped: gravity alone, so correct fast, and check the agreement:
+                    # |m x p| = sin of the angle between them (m . p > 0: the near one), m x p averaged over
+                    # the hold time first, so what is left of a vibration's ripple averages out.
+                    k = g.rest_gain_1_s
+                    e = self._err
+                    if e is None:
+                        cx, cy, cz = ex, ey, ez
+                    else:
+                        al = self._err_alpha
+                        cx, cy, cz = e[0] + al * (ex - e[0]), e[1] + al * (ey - e[1]), e[2] + al * (ez - e[2])
+                    self._err = (cx, cy, cz)
+                    if cx * cx + cy * cy + cz * cz < self._align_tol_sin2 and mx * px + my * py + mz * pz > 0.0:
+                        self._agree_s += dt_s
+                        if self._agree_s >= g.align_hold_s - 1e-9:
+                            self.tilt_aligned = True
+                    else:
+                        self._agree_s = 0.0
+                        self.tilt_aligned = False
                 else:
-                    al = self._err_alpha
-                    cx, cy, cz = e[0] + al * (ex - e[0]), e[1] + al * (ey - e[1]), e[2] + al * (ez - e[2])
-                self._err = (cx, cy, cz)
-                if cx * cx + cy * cy + cz * cz < self._align_tol_sin2 and mx * px + my * py + mz * pz > 0.0:
-                    self._agree_s += dt_s
-                    if self._agree_s >= g.align_hold_s - 1e-9:
-                        self.tilt_aligned = True
-                else:
-                    self._agree_s = 0.0
-                    self.tilt_aligned = False
+                    fade, t = g.accel_fade_in_s, self._trusted_s
+                    k = g.accel_gain_1_s if t >= fade else g.accel_gain_1_s * (t / fade)  # faded in: no division
+                k *= m
+                wx, wy, wz = wx + k * ex, wy + k * ey, wz + k * ez
+                # The integral term: the correction's steady part is the gyro bias (module docstring). Not while the
+                # error is large (an alignment, a recovery): that is attitude, and would turn the vehicle after.
+                ki = g.rest_bias_gain_1_s2 if motors_off else g.bias_gain_1_s2
+                if ki != 0.0 and ex * ex + ey * ey + ez * ez < _BIAS_ERR_MAX2:  # (in flight 0 by default: none)
+                    ki *= dt_c
+                    lim = g.gyro_bias_max_rad_s
+                    bx, by, bz = bx - ki * ex, by - ki * ey, bz - ki * ez
+                    self.gyro_bias_rad_s = (lim if bx > lim else (-lim if bx < -lim else bx),
+                                            lim if by > lim else (-lim if by < -lim else by),
+                                            lim if bz > lim else (-lim if bz < -lim else bz))
             else:
-                fade, t = g.accel_fade_in_s, self._trusted_s
-                k = g.accel_gain_1_s if t >= fade else g.accel_gain_1_s * (t / fade)  # faded in: no division
-            wx, wy, wz = wx + k * ex, wy + k * ey, wz + k * ez
-            # The integral term: the correction's steady part is the gyro bias (module docstring). Not while
-            # the error is large (an alignment, a recovery): that is attitude, and winding it into the bias
-            # would turn the vehicle for seconds after.
-            ki = g.rest_bias_gain_1_s2 if motors_off else g.bias_gain_1_s2
-            if ki != 0.0 and ex * ex + ey * ey + ez * ez < _BIAS_ERR_MAX2:  # (in flight 0 by default: none)
-                ki *= dt_s
-                lim = g.gyro_bias_max_rad_s
-                bx, by, bz = bx - ki * ex, by - ki * ey, bz - ki * ez
-                self.gyro_bias_rad_s = (lim if bx > lim else (-lim if bx < -lim else bx),
-                                        lim if by > lim else (-lim if by < -lim else by),
-                                        lim if bz > lim else (-lim if bz < -lim else bz))
-        else:
-            if not trusted:
-                self._trusted_s = 0.0
-            if motors_off:  # at rest but the accel untrusted (moved, knocked) or still in the window
-                self._agree_s = 0.0
-                self._err = None
-                self.tilt_aligned = False
-        # Over the whole sensor time since the last sample, not the clamped step: across a gap the vehicle went
-        # on turning (a 40 ms gap mid-flip integrated as 20 ms left the estimate 30 deg behind the vehicle,
-        # and the flip "complete, level" 33 deg tilted). The trapezoid of the rates either side is exact while
-        # the held command's torque is constant.
+                if not trusted:
+                    self._trusted_s = 0.0
+                if motors_off:  # at rest but the accel untrusted (moved, knocked) or still in the window
+                    self._agree_s = 0.0
+                    self._err = None
+                    self.tilt_aligned = False
+        # Over the whole sensor time since the last sample, not the clamped step: across a gap the vehicle went on
+        # turning (a 40 ms gap mid-flip integrated as 20 ms left the estimate 30 deg behind, the flip "level" 33
+        # deg tilted). The trapezoid of the rates either side is exact while the held command's torque is constant.
         q = self.q = q_integrate(self.q, (wx, wy, wz), dt_s if elapsed_s is None else elapsed_s)
-        # Vertical channel, NED: the z row of R(q) a (q_rotate's arithmetic, z only) plus gravity; the raw
-        # accelerometer, which the integral averages.
+        # Vertical channel, NED: the z row of R(q) a (q_rotate's arithmetic, z only) plus gravity; raw accel.
         w, x, y, z = q
         az_ned = (az + w * (2.0 * (x * ay - y * ax))
                   + (x * (2.0 * (z * ax - x * az)) - y * (2.0 * (y * az - z * ay)))) + g.gravity_m_s2
         self.z_m += self.vz_m_s * dt_s + 0.5 * az_ned * dt_s * dt_s
         self.vz_m_s += az_ned * dt_s
-        if motors_off and trusted:  # at rest on the ground: the zero-velocity update
+        if motors_off and self.accel_trusted:  # at rest on the ground: the zero-velocity update
             k = ZUPT_GAIN_1_S * dt_s
             self.vz_m_s -= (k if k < 1.0 else 1.0) * self.vz_m_s
         self.z_m, self.vz_m_s, self._z_initialised = self.height.correct(

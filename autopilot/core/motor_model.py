@@ -2,31 +2,30 @@
 
 One model (paper-notes "ESO": feed the observer the torque the rotors really produce, or the lag is read as
 disturbance):
-1. Predict the torque the rotors deliver over each coming control interval, from the commanded speeds
-   through a first-order lag (time constant tau_m, the exact discrete step alpha = 1 - exp(-dt/tau_m)) and
-   a pure delay of whole samples, and hand that to the ESO.
-2. Optionally lead the command so the modelled rotors reach the allocator's target with a faster effective
-   time constant ``lead_tau_s`` (0 = in one step, >= tau_m = no lead): u = m + (alpha_e / alpha) (target - m),
-   clipped to [0, 1], its gain at most ``lead_gain_max``. This is not in the paper; without it a 25 ms
-   lag costs ~w_d_dot * tau_m = 3 rad/s of rate error at every corner of a flip's ramps.
+1. Predict the torque the rotors deliver over each coming control interval, from the commanded speeds through a
+   first-order lag (time constant tau_m, the exact discrete step alpha = 1 - exp(-dt/tau_m)) and a pure delay of
+   whole samples, and hand that to the ESO.
+2. Optionally lead the command so the modelled rotors reach the allocator's target with a faster effective time
+   constant ``lead_tau_s`` (0 = in one step, >= tau_m = no lead): u = m + (alpha_e / alpha) (target - m), clipped to
+   [0, 1], its gain at most ``lead_gain_max``. This is not in the paper; without it a 25 ms lag costs ~w_d_dot *
+   tau_m = 3 rad/s of rate error at every corner of a flip's ramps.
 Speeds: fractions of the top speed (the wire's unit); thrust T_max m^2; the model takes the clipped command.
-3. Say how fast the yaw share may move (``yaw_share_alpha``). A rotor's yaw torque is its drag k_m T plus
-   the reaction J_r dOmega/dt of spinning it up, the larger part of any change faster than ~7 rad/s at hover:
-   a yaw share moving the drag torque by d(tau) delivers (1 + T_r s) d(tau), T_r = J_r Omega_max sum(1/m_i) /
-   (8 k_m T_max) (0.14 s at hover). Through the motor lag only, the yaw loop ran at 5.6x its design gain
-   above ~40 rad/s and one step of unmodelled delay left a ~60 Hz limit cycle; the share goes through
-   1 / (1 + k T_r s) (k = ``yaw_filter_scale``, 2), so the yaw rate loop runs at half the roll/pitch
-   bandwidth, as PX4's defaults do.
+3. Say how fast the yaw share may move (``yaw_share_alpha``). A rotor's yaw torque is its drag k_m T plus the
+   reaction J_r dOmega/dt of spinning it up, the larger part of any change faster than ~7 rad/s at hover: a yaw share
+   moving the drag torque by d(tau) delivers (1 + T_r s) d(tau), T_r = J_r Omega_max sum(1/m_i) / (8 k_m T_max),
+   0.14 s at hover. Through the motor lag only, the yaw loop ran at 5.6x its design gain above ~40 rad/s and one step of
+   unmodelled delay left a ~60 Hz limit cycle; the share goes through 1 / (1 + k T_r s) (k = ``yaw_filter_scale``,
+   2), so the yaw rate loop runs at half the roll/pitch bandwidth, as PX4's defaults do.
 3b. Rotors without inertia (RotorPy's, SIH's) yaw by drag alone through the lag, which nothing cancels: a tau_m
-   filter made a 4.4 Hz limit cycle (hover std 0.34 at 50 ms). Half bandwidth as a gain, ``yaw_gain`` 1 / k, and
-   a 10 ms low-pass against the noise the yaw split amplifies (1 / (4 k_m)): std 0.004-0.010 at 5-80 ms.
-4. Never ask for more than the motors can give (``motor_torque_max_nm``, Kt (I_max - I0) from the vehicle
-   file): per step a rotor's speed moves at most (Q_max - k_drag Omega^2) dt / J_r up and (Q_max + k_drag
-   Omega^2) dt / J_r down with a braking ESC (k_drag Omega^2 dt / J_r coasting). The model's step is clipped
-   there and so is the led command (u at that reach, not 0 or 1), and the allocator plans within it.
-5. Follow the measured rotors (``observe``): each ESC report, ``rpm_delay_steps`` old, moves the model's speeds
-   by its miss of what the model said for that time, so a wrong lag or limit costs one step, not a drift (the
-   flight core also fits the lag to the reports, autopilot/core/lag_estimator.py).
+    filter made a 4.4 Hz limit cycle (hover std 0.34 at 50 ms). Half bandwidth as a gain, ``yaw_gain`` 1 / k, and a
+    10 ms low-pass against the noise the yaw split amplifies (1 / (4 k_m)): std 0.004-0.010 at 5-80 ms.
+4. Never ask for more than the motors can give (``motor_torque_max_nm``, Kt (I_max - I0) from the vehicle file): per
+   step a rotor's speed moves at most (Q_max - k_drag Omega^2) dt / J_r up and (Q_max + k_drag Omega^2) dt / J_r down
+   with a braking ESC (k_drag Omega^2 dt / J_r coasting). The model's step is clipped there and so is the led command
+   (u at that reach, not 0 or 1), and the allocator plans within it.
+5. Follow the measured rotors (``observe``): each ESC report, ``rpm_delay_steps`` old, moves the model's speeds by
+   its miss of what the model said for that time, so a wrong lag or limit costs one step, not a drift (the flight
+   core also fits the lag to the reports, autopilot/core/lag_estimator.py).
 """
 
 from __future__ import annotations
@@ -40,6 +39,7 @@ Quad = tuple[float, float, float, float]
 # freeze the yaw share for good. 0.1 = 1 % of the rotor's thrust.
 _YAW_SPEED_FLOOR = 0.1
 _DRAG_YAW_TAU_S = 0.01  # rotors without reaction torque: the yaw share's low-pass (item 3b)
+YAW_ALPHA_EVERY = 4  # the yaw share's factor follows the speeds once in this many steps (T_r >= 0.14 s; 5 divisions)
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,7 +66,7 @@ class MotorModel:
 
     __slots__ = ("cfg", "_speed", "_queue", "_dt_s", "_alpha", "_lead_gain", "_thrust_max_n",
                  "_static_bounds", "_deadbeat", "_react_k", "_yaw_k", "_yaw_tau_min_s", "_limited", "_up",
-                 "_down", "_drag", "_history", "yaw_gain", "_k3", "_inv_speed_max")
+                 "_down", "_drag", "_history", "yaw_gain", "_k3", "_inv_speed_max", "_yaw_alpha", "_yaw_n")
 
     def __init__(self, cfg: MotorModelConfig, thrust_max_n: float) -> None:
         self.cfg = cfg
@@ -84,6 +84,7 @@ class MotorModel:
         self._react_k = self._yaw_k = self._yaw_tau_min_s = self._up = self._down = self._drag = 0.0
         self.yaw_gain = 1.0  # what the yaw share takes of the law's yaw torque (item 3b)
         self._history: deque[Quad] = deque()
+        self._yaw_alpha, self._yaw_n = 1.0, YAW_ALPHA_EVERY  # the last factor, and steps since (due now)
         self.reset((0.0, 0.0, 0.0, 0.0))
 
     def set_config(self, cfg: MotorModelConfig) -> None:
@@ -93,12 +94,15 @@ class MotorModel:
             self.reset(self._speed)
         self.cfg = cfg
         self._dt_s = -1.0
+        self._yaw_n = YAW_ALPHA_EVERY
 
     def reset(self, speed_frac: Quad) -> None:
         """Start from rotors at ``speed_frac`` (e.g. hover when armed in the air)."""
         self._speed = speed_frac
+        self._yaw_n = YAW_ALPHA_EVERY
         self._history = deque([speed_frac] * self.cfg.rpm_delay_steps)
-        thrusts = self._thrusts(speed_frac, speed_frac)
+        t = self._thrust_max_n  # rotors held at speed_frac: T_max m^2 each
+        thrusts: Quad = (t * speed_frac[0] ** 2, t * speed_frac[1] ** 2, t * speed_frac[2] ** 2, t * speed_frac[3] ** 2)
         self._queue = deque([(thrusts, 0.0)] * self.cfg.delay_steps)
 
     def _retune(self, dt_s: float) -> None:
@@ -135,28 +139,26 @@ class MotorModel:
             self._drag = c.drag_torque_coef * w_max * dt_s / jr
         self._dt_s = dt_s
 
-    def _thrusts(self, start: Quad, end: Quad) -> Quad:
-        # Mean of T_max m^2 over the interval, m moving linearly from start to end.
-        t = self._thrust_max_n
-        return tuple(t * (a * a + a * b + b * b) / 3.0 for a, b in zip(start, end))  # type: ignore[return-value]
-
     def plan(self, dt_s: float, lead: bool = True) -> tuple[tuple[Quad, Quad], float]:
-        """What the allocator may plan with over the next interval, in one call per step:
-        ((lo, hi) = ``reachable_thrust_n``, the yaw share's ``yaw_share_alpha``)."""
+        """What the allocator may plan with over the next interval: ((lo, hi), the yaw share's factor)."""
         if abs(dt_s - self._dt_s) > 1e-12:
             self._retune(dt_s)
         m1, m2, m3, m4 = self._speed
-        tr = 0.0
-        k = self._yaw_k
-        if k > 0.0:
-            f = _YAW_SPEED_FLOOR
-            tr = k * (1.0 / (m1 if m1 > f else f) + 1.0 / (m2 if m2 > f else f) + 1.0 / (m3 if m3 > f else f)
-                      + 1.0 / (m4 if m4 > f else f))
-        if tr < self._yaw_tau_min_s:
-            tr = self._yaw_tau_min_s
-        yaw_alpha = 1.0 - math.exp(-dt_s / tr) if tr > 0.0 else 1.0
-        # Only a one-step (deadbeat) lead lands exactly where the allocator plans;
-        # a partial lead or none gets the static limits.
+        n = self._yaw_n + 1
+        if n < YAW_ALPHA_EVERY:
+            self._yaw_n = n
+            yaw_alpha = self._yaw_alpha
+        else:
+            self._yaw_n = 0
+            tr = 0.0
+            k = self._yaw_k
+            if k > 0.0:
+                f = _YAW_SPEED_FLOOR
+                tr = k * (1.0 / (m1 if m1 > f else f) + 1.0 / (m2 if m2 > f else f) + 1.0 / (m3 if m3 > f else f)
+                          + 1.0 / (m4 if m4 > f else f))
+            tr = tr if tr > self._yaw_tau_min_s else self._yaw_tau_min_s
+            yaw_alpha = self._yaw_alpha = 1.0 - math.exp(-dt_s / tr) if tr > 0.0 else 1.0
+        # Only a one-step (deadbeat) lead lands exactly where the allocator plans; a partial lead or none: static.
         if not (self._deadbeat and lead):
             return self._static_bounds, yaw_alpha
         t = self._thrust_max_n
@@ -215,16 +217,11 @@ class MotorModel:
             self._speed = speed_frac
 
     def yaw_share_alpha(self, dt_s: float) -> float:
-        """Per-step factor of the yaw share's low-pass (1 = none): time constant k T_r at the modelled speeds
-        (item 3), at least tau_m when led (the yaw share is not); none for instant rotors (no reaction)."""
+        """The yaw share low-pass's per-step factor (1 = none): item 3's k T_r, at least tau_m when led."""
         return self.plan(dt_s)[1]
 
     def reachable_thrust_n(self, dt_s: float, lead: bool = True) -> tuple[Quad, Quad]:
-        """Per-rotor thrust range the rotors can reach by the end of the next interval.
-
-        With lead compensation the allocator plans within it, so torque is
-        prioritised over collective against the lag too, not only the limits.
-        """
+        """Per-rotor thrust range reachable by the next interval's end (the allocator plans within it)."""
         return self.plan(dt_s, lead)[0]
 
     def command(self, target_frac: Quad, dt_s: float, lead: bool = True) -> tuple[Quad, Quad, float]:
