@@ -93,16 +93,45 @@ def profile_counts() -> list[tuple[str, str, float]]:
     return out
 
 
-# Issue 13's starting point: the realistic controller's step at 4259e9f, before its filters and inputs. Its
-# budget is 1.25 x this (docs/speed.md has the counts since).
+# Issue 13's starting point: the controller's step at 4259e9f, before its filters and inputs; its budget is
+# 1.25 x that. The count moves with the machine (libm, the CPU's ifunc variants: 121,804 where it was first
+# counted, 128,025 on the machine of session 25), so it is counted again in the same run from the commit
+# itself when the clone has it, and this recorded figure stands in only when it has not.
+ISSUE13_START = "4259e9f"
 ISSUE13_START_INSTRUCTIONS = 121_804
 ISSUE13_BUDGET = 1.25
 
 
-def step_count(realistic: bool, steps: int) -> float:
-    """Instructions per FlightCore.step over ``steps`` steps of the bench's double flip."""
-    script = CHILD.format(repo=str(REPO), total=WARMUP + steps, realistic=realistic)
+def step_count(realistic: bool, steps: int, repo: str | None = None) -> float:
+    """Instructions per FlightCore.step over ``steps`` steps of the bench's double flip; ``repo``: another tree's
+    code (the starting point's bench takes no ``realistic``)."""
+    child = CHILD if repo is None else CHILD.replace(", realistic={realistic})", ")")
+    script = child.format(repo=repo or str(REPO), total=WARMUP + steps, realistic=realistic)
     return (_instructions(script, WARMUP + steps) - _instructions(script, WARMUP)) / steps
+
+
+def start_count(steps: int) -> float | None:
+    """The starting point's step, counted now from ``git archive ISSUE13_START`` (None: no git, or a clone
+    without that commit, such as a shallow one)."""
+    import tarfile
+    import tempfile
+
+    if shutil.which("git") is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(["git", "-C", str(REPO), "archive", "--format=tar", ISSUE13_START],
+                                 capture_output=True, check=False)
+        if archive.returncode != 0:
+            return None
+        path = os.path.join(tmp, "start.tar")
+        with open(path, "wb") as f:
+            f.write(archive.stdout)
+        with tarfile.open(path) as tar:  # (our own commit; the "data" filter where this Python has it)
+            if hasattr(tarfile, "data_filter"):
+                tar.extractall(tmp, filter="data")
+            else:
+                tar.extractall(tmp)  # noqa: S202
+        return step_count(False, steps, repo=tmp)
 
 
 def bench_rows(quick: bool = False) -> list[Row]:
@@ -111,9 +140,11 @@ def bench_rows(quick: bool = False) -> list[Row]:
     if quick or shutil.which("valgrind") is None:
         return []
     n = step_count(True, 4000) / 1000.0
-    start = ISSUE13_START_INSTRUCTIONS / 1000.0
+    counted = start_count(4000)
+    start = (counted if counted is not None else ISSUE13_START_INSTRUCTIONS) / 1000.0
+    how = "counted now" if counted is not None else "recorded elsewhere"
     return [Row("controller step instructions, realistic (callgrind)", n, n, "k instr",
-                f"<= {ISSUE13_BUDGET * start:.0f} k", f"x {n / start:.2f} of 4259e9f's {start:.1f} k")]
+                f"<= {ISSUE13_BUDGET * start:.0f} k", f"x {n / start:.3f} of {ISSUE13_START}'s {start:.1f} k ({how})")]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -139,6 +170,13 @@ def main(argv: list[str] | None = None) -> int:
           f"(callgrind, {args.steps} steps of the bench's double flip, the idealised vehicle's controller)")
     print(f"FlightCore.step with the gyro filters and rotor speeds: {per[True]:,.0f} instructions per step "
           f"(x {per[True] / per[False]:.3f})")
+    start = start_count(args.steps)
+    if start is None:
+        start, how = ISSUE13_START_INSTRUCTIONS, "recorded on another machine: this clone lacks the commit"
+    else:
+        how = "counted in this run"
+    print(f"FlightCore.step at {ISSUE13_START} (issue 13's start): {start:,.0f} instructions per step ({how}); "
+          f"the realistic one is x {per[True] / start:.3f} of it (budget x {ISSUE13_BUDGET})")
     return 0
 
 

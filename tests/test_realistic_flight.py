@@ -81,9 +81,10 @@ def test_the_observer_told_of_no_lag_and_no_telemetry_flies_no_worse_than_the_pi
 
 @pytest.mark.parametrize("telemetry", [False, True])
 def test_extra_gyro_noise_costs_adrc_no_more_than_the_pid(telemetry: bool) -> None:
-    """Medians of nine seeds (issue 13: ADRC <= 1.0 x the PID). Session 24, 14 ms lead and 15 ms preview: ratio
-    0.70 without ESC telemetry, 0.963 with it; with telemetry the nine-seed blocks of seeds 1-54 gave 0.946-0.980
-    (all 27 of 1-27: 0.963, of 28-54: 0.968), against 1.03-1.06 with session 23's 12 ms and 16 ms."""
+    """Medians of nine seeds (issue 13: ADRC <= 1.0 x the PID). With telemetry, session 25 (the slow parts at their
+    own rates): the nine-seed blocks of seeds 1-54 gave 0.951-0.981 (all 27 of 1-27: 0.974, of 28-54: 0.967);
+    session 24, every part at every step: 0.946-0.980 (0.963, 0.968); session 23's 12 ms lead and 16 ms preview
+    1.03-1.06. Without telemetry 0.74 on seeds 1-3 (0.70 on 1-9, session 24)."""
     scn = scenario(telemetry=telemetry, noise__gyro_noise_rad_s=0.05)
     adrc = flights(scn, seeds=NOISE_SEEDS)
     assert rms(adrc) <= 1.0 * rms(flights(scn, "pid", NOISE_SEEDS))
@@ -94,7 +95,7 @@ def test_extra_gyro_noise_costs_adrc_no_more_than_the_pid(telemetry: bool) -> No
 def test_eq12s_1_5_n_m_disturbance_costs_adrc_at_most_the_issues_share_of_the_pids_error(
         telemetry: bool, ratio: float) -> None:
     """eq 12 read in N m: an 8 Hz tone the observer models once the tracker locks it (autopilot/core/tone.py).
-    Medians 0.33 against the PID's 0.87 with telemetry, 0.42 against 0.95 without (0.38 and 0.45)."""
+    Medians 0.35 against the PID's 0.90 with telemetry, 0.42 against 0.95 without (0.39 and 0.44; session 25)."""
     scn = scenario(SCENARIOS / "flip_disturbance_nm_realistic.yaml", telemetry=telemetry)
     adrc = flights(scn)
     assert rms(adrc) <= ratio * rms(flights(scn, "pid"))
@@ -104,7 +105,8 @@ def test_eq12s_1_5_n_m_disturbance_costs_adrc_at_most_the_issues_share_of_the_pi
 @pytest.mark.parametrize("telemetry, ratio", [(False, 0.7), (True, 0.5)])
 def test_the_inertia_model_30_percent_low(telemetry: bool, ratio: float) -> None:
     """With ESC telemetry the flip's first ramp teaches ADRC the inertia (autopilot/core/inertia_estimate.py):
-    medians 0.28 against the PID's 0.61 (0.46; 0.33 before it); without, 0.31 against 0.49 (0.63), J as configured."""
+    medians 0.29 against the PID's 0.61 (0.48, session 25; 0.33 before it); without, 0.31 against 0.49 (0.63), J as
+    configured."""
     scn = scenario(SCENARIOS / "flip_inertia_minus30_realistic.yaml", telemetry=telemetry)
     assert rms(flights(scn)) <= ratio * rms(flights(scn, "pid"))
 

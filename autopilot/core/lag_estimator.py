@@ -198,7 +198,7 @@ class RotorLagFit:
         self._dt_s = -1.0
         self.tau_s: float | None = None  # None until the fit is determined
         self._k = 0  # steps since the last pair was fitted
-        # The flight core takes every other report (FlightCore._rotor_report); a pair is two consecutive
+        # The flight core takes every other report (FlightCore.step skips the others); a pair is two consecutive
         # ones, so when ``due`` it hands the report it skips to ``stash`` and the next to ``update``.
         self.due = False
 
@@ -208,7 +208,7 @@ class RotorLagFit:
 
     def stash(self, report_rad_s: tuple[float, float, float, float], speed_max_rad_s: float) -> None:
         """The report before the next ``update``'s (rad/s, as fractions of ``speed_max_rad_s``): the pair's first."""
-        k = 1.0 / speed_max_rad_s
+        k = 1.0 / speed_max_rad_s if speed_max_rad_s > 0.0 else 0.0
         r1, r2, r3, r4 = report_rad_s
         if math.isfinite(r1 + r2 + r3 + r4):
             self._prev = (r1 * k, r2 * k, r3 * k, r4 * k)
