@@ -1,14 +1,13 @@
 """The flight core: one control step from an IMU sample and a setpoint to motor commands.
 
-estimator -> reference (q_d from w_d, eq 7) -> rate controller (ADRC: ESO
-eq 8 + law eqs 9-11, or the PID baseline) -> allocator -> delivered torque
-back to the controller. Pure: no I/O, no clocks; dt comes from the caller
-(the daemon measures it from HIL_SENSOR.time_usec, the offline loop from
-simulated time), so the same object flies offline and over MAVLink.
+estimator -> reference (q_d from w_d, eq 7) -> rate controller (ADRC: ESO eq 8 + law eqs 9-11, or the PID
+baseline) -> allocator -> delivered torque back to the controller. Pure: no I/O, no clocks; dt comes from the
+caller (the daemon measures it from HIL_SENSOR.time_usec, the offline loop from simulated time), so the same
+object flies offline and over MAVLink. The slow parts (height fusion, tilt correction, thrust scale, tone tracker,
+inertia estimate, ESC reports) run on blocks of samples, restarted at arming: one seed, one flight.
 
-Per-rotor values (motor commands out, ESC rotor speeds in) are by output
-index at this object's edge and in the layout's canonical order inside
-(autopilot/core/rotor_layout.py): for PX4's quad-X the two are the same.
+Per-rotor values (motor commands out, ESC rotor speeds in) are by output index at this object's edge and in the
+layout's canonical order inside (autopilot/core/rotor_layout.py): for PX4's quad-X the two are the same.
 """
 
 from __future__ import annotations
@@ -57,8 +56,7 @@ class Setpoint:
     clear_of_ground: bool = False  # flying clear of the ground: the thrust effectiveness may be learnt
 
 
-# Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
-@dataclass(slots=True)
+@dataclass(slots=True)  # built every control step: plain slots (frozen costs ~2x per construction); immutable
 class ImuInput:
     gyro_rad_s: Vec3
     accel_m_s2: Vec3
@@ -74,8 +72,7 @@ class AttitudeLoopGains:
     rate_max_rad_s: Vec3
 
 
-# Built every control step: plain slots (frozen costs ~2x per construction); treat as immutable.
-@dataclass(slots=True)
+@dataclass(slots=True)  # built every control step, as ImuInput
 class CoreOutput:
     motor_cmd: tuple[float, float, float, float]  # by output index
     torque_cmd_nm: Vec3
@@ -159,8 +156,7 @@ class FlightCore:
 
     @property
     def rate_loop_gyro_rad_s(self) -> Vec3:
-        """The body rate the rate loop flew the last step on: filtered, bias removed (PX4's
-        vehicle_angular_velocity; read by the daemon's ULog)."""
+        """The rate loop's last body rate: filtered, bias removed (PX4's vehicle_angular_velocity; the ULog's)."""
         return self._rate_input.rate_rad_s
 
     @property
@@ -188,6 +184,10 @@ class FlightCore:
             self.gyro_filters.reset(g)
             self.controller.reset(g)
             self.altitude.reset()
+            self.estimator.height.restart_block()
+            self.thrust_scale.restart_block()
+            self._report_skip = True
+            self._rpm_fit.restart_block()
 
     def _rotor_report(self, rotors: tuple[float, float, float, float], dt_s: float) -> None:
         """ESC telemetry in, every other report (``step`` skips the others, 2.5 % of a step; the model steps on

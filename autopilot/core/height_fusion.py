@@ -44,6 +44,11 @@ class HeightFusion:
         self._sum_m = 0.0
         self._block_t_s = 0.0
 
+    def restart_block(self) -> None:
+        """The next barometer sample starts a block (arming: the blocks' phase does not depend on the samples
+        before it), the one in progress dropped."""
+        self._n, self._sum_m, self._block_t_s = 0, 0.0, self._t_s
+
     @property
     def age_s(self) -> float:
         """Since the last height measurement (baro or GPS)."""

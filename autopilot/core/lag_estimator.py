@@ -202,6 +202,11 @@ class RotorLagFit:
         # ones, so when ``due`` it hands the report it skips to ``stash`` and the next to ``update``.
         self.due = False
 
+    def restart_block(self) -> None:
+        """The next pair is RPM_FIT_EVERY steps on (arming: the pairs' phase does not depend on the samples
+        before); what was fitted is kept."""
+        self._k, self.due, self._prev = 0, False, None
+
     def push_command(self, cmd: tuple[float, float, float, float]) -> None:
         """The command sent this step (after the report of this step was used)."""
         self._cmds.append(cmd)  # (bounded: the oldest drops out)

@@ -62,6 +62,11 @@ class ThrustScale:
         self._n = 0  # samples in the block so far, and their specific force's sum
         self._az_sum = 0.0
 
+    def restart_block(self) -> None:
+        """The next sample starts a block (arming: its phase does not depend on the samples before), the one in
+        progress dropped; the scale learnt is kept."""
+        self._n, self._az_sum = 0, 0.0
+
     def push_thrust(self, thrusts_n: Quad, cmd: Quad) -> None:
         """The rotors' thrusts (N) the motor model predicts over the coming interval, and the commands sent
         (fractions). Only the block's middle two intervals are read: their mean is the block's for a thrust
