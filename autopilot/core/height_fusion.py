@@ -50,15 +50,6 @@ class HeightFusion:
         self._n, self._sum_m, self._block_t_s = 0, 0.0, self._t_s
 
     @property
-    def age_s(self) -> float:
-        """Since the last height measurement (baro or GPS)."""
-        return self._t_s - self._height_t_s
-
-    @property
-    def baro_age_s(self) -> float:
-        return self._t_s - self._baro_t_s
-
-    @property
     def valid(self) -> bool:
         return self._t_s - self._height_t_s < HEIGHT_TIMEOUT_S
 
